@@ -1,0 +1,219 @@
+//! The command line (`shared/spec/cli.md`): argument types and the commands,
+//! each a thin call into the library.
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use clap::{Parser, Subcommand, ValueEnum};
+
+use crate::error::{Error, Result};
+use crate::evaluate::{evaluate, finish_plan, Evaluation};
+use crate::optimize::heuristic::{heuristic_decision, Via};
+use crate::plan::{Iteration, Plan};
+use crate::scenario::Scenario;
+
+/// Energy-aware trajectory and beamforming planner for UAV-enabled ISAC.
+#[derive(Debug, Parser)]
+#[command(name = "isac-planner", version, about)]
+pub struct Cli {
+    /// Silence progress output (errors are still printed).
+    #[arg(short, long, global = true)]
+    pub quiet: bool,
+    /// More detail on stderr (-v debug, -vv trace). RUST_LOG overrides.
+    #[arg(short, long, global = true, action = clap::ArgAction::Count)]
+    pub verbose: u8,
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// Which planner to run.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum Scheme {
+    /// The paper's Algorithm 1 (not available yet in this build).
+    Proposed,
+    /// Baseline 1 of Section IV (not available yet in this build).
+    Baseline1,
+    /// Baseline 2 of Section IV (not available yet in this build).
+    Baseline2,
+    /// The feasible heuristic plan: shortest path via the targets, hover, cruise.
+    Heuristic,
+    /// proposed, baseline1 and baseline2 with a comparison table.
+    All,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Validate a scenario and print a one-paragraph summary.
+    Check {
+        /// The scenario file (TOML, shared/spec/scenario-format.md).
+        scenario: PathBuf,
+    },
+    /// Solve a scenario and write DIR/plan.json.
+    Plan {
+        /// The scenario file.
+        scenario: PathBuf,
+        /// Output directory (created if missing).
+        #[arg(long)]
+        out: PathBuf,
+        /// Which planner to run.
+        #[arg(long, value_enum, default_value = "proposed")]
+        scheme: Scheme,
+    },
+    /// Recompute every figure and constraint of a plan; exit 0 only when it is
+    /// feasible and its stated figures match.
+    Evaluate {
+        /// The plan (plan.json).
+        plan: PathBuf,
+        /// The scenario it was made for.
+        scenario: PathBuf,
+    },
+}
+
+/// Runs one command.
+pub fn run(cli: &Cli) -> Result<()> {
+    match &cli.command {
+        Command::Check { scenario } => check(scenario),
+        Command::Plan { scenario, out, scheme } => plan(scenario, out, *scheme, cli.quiet),
+        Command::Evaluate { plan, scenario } => evaluate_cmd(plan, scenario),
+    }
+}
+
+fn check(path: &Path) -> Result<()> {
+    let sc = Scenario::from_path(path)?;
+    let m = &sc.mission;
+    println!(
+        "{}: mission \"{}\", T = {} s in N = {} slots of {} s at H = {} m, from {:?} to {:?}; \
+         UAV with M = {} antennas, P_max = {} dBm, v_max = {} m/s, a_max = {} m/s²; \
+         K = {} user(s) ({}); E = {} target(s) ({}); origin {:.6} N {:.6} E, {} m AMSL.",
+        path.display(),
+        m.name,
+        m.duration_s,
+        sc.n_slots(),
+        m.slot_s,
+        m.altitude_m,
+        m.start,
+        m.end,
+        sc.m(),
+        sc.uav.p_max_dbm,
+        sc.uav.v_max_mps,
+        sc.uav.a_max_mps2,
+        sc.k(),
+        sc.users.iter().map(|u| format!("{} ≥ {} bps/Hz", u.name, u.min_rate_bps_hz)).collect::<Vec<_>>().join(", "),
+        sc.e(),
+        sc.targets.iter().map(|t| format!("{} ≥ {} dB in ≤ {} slots", t.name, t.snr_min_db, t.max_sensing_slots)).collect::<Vec<_>>().join(", "),
+        sc.origin.lat_deg,
+        sc.origin.lon_deg,
+        sc.origin.alt_amsl_m,
+    );
+    Ok(())
+}
+
+/// Plans one scheme and returns the plan (checked by the evaluator).
+pub fn plan_scheme(sc: &Scenario, scheme: Scheme) -> Result<Plan> {
+    let t0 = Instant::now();
+    let (mut plan, ev) = match scheme {
+        Scheme::Heuristic => {
+            let d = heuristic_decision(sc, Via::Targets)?;
+            finish_plan(sc, "heuristic", &d)?
+        }
+        other => {
+            return Err(Error::BadInput(format!(
+                "scheme {other:?} is not available in this build yet; use --scheme heuristic"
+            )))
+        }
+    };
+    if !ev.feasible() {
+        return Err(Error::Internal(format!(
+            "the {} plan is not feasible: {}",
+            plan.scheme,
+            plan.violations.join("; ")
+        )));
+    }
+    plan.solve_seconds = t0.elapsed().as_secs_f64();
+    plan.iterations = vec![Iteration {
+        objective_w: plan.average_power_w,
+        seconds: plan.solve_seconds,
+        step: Some("heuristic".into()),
+        accepted: Some(true),
+    }];
+    Ok(plan)
+}
+
+fn plan(scenario: &Path, out: &Path, scheme: Scheme, quiet: bool) -> Result<()> {
+    let sc = Scenario::from_path(scenario)?;
+    std::fs::create_dir_all(out).map_err(|e| Error::Io {
+        path: out.to_path_buf(),
+        source: e,
+    })?;
+    let plan = plan_scheme(&sc, scheme)?;
+    let path = out.join("plan.json");
+    plan.write(&path)?;
+    if !quiet {
+        print_summary(&plan);
+        println!("wrote {}", path.display());
+    }
+    Ok(())
+}
+
+/// The short human summary of a plan.
+pub fn print_summary(plan: &Plan) {
+    println!(
+        "{} plan for {}: average power {:.3} W (propulsion {:.3} W, transmit {:.4} W), energy {:.1} J, solved in {:.2} s",
+        plan.scheme, plan.scenario, plan.average_power_w, plan.propulsion_power_w, plan.transmit_power_w, plan.energy_j, plan.solve_seconds
+    );
+    for u in &plan.users {
+        println!("  user {}: {:.4} bps/Hz", u.name, u.rate_bps_hz);
+    }
+    for t in &plan.targets {
+        println!("  target {}: SNR {:.3} dB, hover slots {:?}", t.name, t.snr_db, t.sensing_slots);
+    }
+}
+
+fn evaluate_cmd(plan_path: &Path, scenario: &Path) -> Result<()> {
+    let sc = Scenario::from_path(scenario)?;
+    let plan = Plan::from_path(plan_path)?;
+    let ev = evaluate(&plan, &sc)?;
+    print_evaluation(&plan, &ev);
+    if ev.accepted() {
+        Ok(())
+    } else {
+        Err(Error::PlanRejected(format!(
+            "{}: {} violated constraint(s), {} mismatched figure(s)",
+            plan_path.display(),
+            ev.violations.len(),
+            ev.mismatches.len()
+        )))
+    }
+}
+
+fn print_evaluation(plan: &Plan, ev: &Evaluation) {
+    let f = &ev.figures;
+    println!(
+        "{} plan for {}: average power {:.6} W (propulsion {:.6} W, transmit {:.6} W), energy {:.3} J",
+        plan.scheme, plan.scenario, f.average_power_w, f.propulsion_power_w, f.transmit_power_w, f.energy_j
+    );
+    for (u, r) in plan.users.iter().zip(&f.rates_bps_hz) {
+        println!("  user {}: {:.6} bps/Hz", u.name, r);
+    }
+    for (e, t) in plan.targets.iter().enumerate() {
+        if e < f.snr.len() {
+            println!("  target {}: SNR {:.4} dB in slots {:?}", t.name, f.snr_db(e), f.sensing_slots[e]);
+        }
+    }
+    if ev.violations.is_empty() {
+        println!("feasible: every constraint holds (1e-6 relative)");
+    } else {
+        println!("NOT feasible:");
+        for v in &ev.violations {
+            println!("  {v}");
+        }
+    }
+    if ev.mismatches.is_empty() {
+        println!("stated figures match the recomputed ones");
+    } else {
+        println!("stated figures that do not match:");
+        for m in &ev.mismatches {
+            println!("  {m}");
+        }
+    }
+}

@@ -1,0 +1,52 @@
+//! The library's error type. Each variant belongs to one of the exit codes of
+//! `shared/spec/cli.md`; [`Error::exit_code`] is the one place that maps them.
+
+use std::path::PathBuf;
+
+/// Everything that can go wrong in the library.
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    /// A file could not be read or written.
+    #[error("{}: {source}", path.display())]
+    Io {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    /// A scenario file is not valid (syntax, unknown key, wrong type, bad value).
+    #[error("{0}")]
+    Scenario(#[from] crate::scenario::ScenarioError),
+    /// A plan file cannot be read as `isac-plan/1`.
+    #[error("{}: not a valid plan: {message}", path.display())]
+    BadPlan { path: PathBuf, message: String },
+    /// The plan does not belong to the scenario it is evaluated against, or is malformed.
+    #[error("{0}")]
+    BadInput(String),
+    /// The scenario admits no feasible mission (or the planner proved it cannot find one).
+    #[error("infeasible scenario: {0}")]
+    Infeasible(String),
+    /// A conic solve ended with a status other than Solved.
+    #[error("solver: {0}")]
+    Solver(String),
+    /// `evaluate`: the plan is infeasible or its stated figures do not match.
+    #[error("plan rejected: {0}")]
+    PlanRejected(String),
+    /// A bug: something the code assumed did not hold.
+    #[error("internal error: {0}")]
+    Internal(String),
+}
+
+impl Error {
+    /// Exit code of `shared/spec/cli.md`: 2 bad input, 3 infeasible scenario,
+    /// 1 anything else.
+    pub fn exit_code(&self) -> i32 {
+        match self {
+            Error::Io { .. } | Error::Scenario(_) | Error::BadPlan { .. } | Error::BadInput(_) => 2,
+            Error::Infeasible(_) => 3,
+            Error::PlanRejected(_) | Error::Solver(_) | Error::Internal(_) => 1,
+        }
+    }
+}
+
+/// Result with the library's [`Error`].
+pub type Result<T, E = Error> = std::result::Result<T, E>;

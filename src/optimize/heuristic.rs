@@ -1,0 +1,627 @@
+//! The heuristic plan: a feasible mission along a polyline through given
+//! via-points. It is the initial point of Algorithm 1 (via the targets) and
+//! baseline 1's fixed path (via every user and target, Section IV).
+//!
+//! The UAV flies start → via-points in the order of the shortest path → end
+//! on straight legs, hovers at rest above each target for the fewest slots
+//! that meet its SNR threshold (C4) with Σ_k W_k = c·R_d (c ∈ [1, 1 + tol],
+//! inside C3), and cruises at one speed per leg chosen as near the
+//! power-minimising speed as the time budget allows. Speed profiles respect
+//! C9/C10 exactly: legs are straight, and at a user corner both adjacent slots
+//! fly the same speed c with 2c·sin(φ/2) ≤ a_max·δt.
+
+use num_complex::Complex64;
+
+use crate::error::{Error, Result};
+use crate::evaluate::Decision;
+use crate::model::channel::{rate, sinr, steering_vector_cos, user_channel};
+use crate::model::horizontal_distance;
+use crate::model::power::min_power_speed;
+use crate::model::sensing::snr_scale;
+use crate::model::CVec;
+use crate::scenario::Scenario;
+
+/// Which points the heuristic path visits between start and end.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Via {
+    /// Every sensing target (Algorithm 1's initial point).
+    Targets,
+    /// Every communication user and every sensing target (baseline 1, erratum 10).
+    UsersAndTargets,
+}
+
+/// A trajectory with its sensing schedule, before beamformers.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Trajectory {
+    /// q[n−1], n = 1..N.
+    pub positions: Vec<[f64; 2]>,
+    /// v[n].
+    pub velocities: Vec<[f64; 2]>,
+    /// Target sensed in slot n.
+    pub sensing: Vec<Option<usize>>,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum NodeKind {
+    Start,
+    User,
+    Target(usize),
+    End,
+}
+
+#[derive(Debug, Clone, Copy)]
+struct Node {
+    p: [f64; 2],
+    kind: NodeKind,
+}
+
+/// How a leg's first or last slot speed is tied to its neighbour.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Boundary {
+    /// The neighbouring slot is at rest (or free): speed ≤ c.
+    AtMost(f64),
+    /// A corner: the slot flies exactly c (both sides of the corner alike).
+    Exact(f64),
+}
+
+/// Order of `points` that minimises the path length start → points → end:
+/// exhaustive for up to 8 points, nearest neighbour + 2-opt beyond.
+pub fn shortest_order(start: [f64; 2], end: [f64; 2], points: &[[f64; 2]]) -> Vec<usize> {
+    let n = points.len();
+    let len = |order: &[usize]| -> f64 {
+        let mut prev = start;
+        let mut s = 0.0;
+        for &i in order {
+            s += horizontal_distance(prev, points[i]);
+            prev = points[i];
+        }
+        s + horizontal_distance(prev, end)
+    };
+    if n <= 8 {
+        let mut best: Vec<usize> = (0..n).collect();
+        let mut best_len = len(&best);
+        let mut perm: Vec<usize> = (0..n).collect();
+        // Heap's algorithm over all permutations.
+        let mut c = vec![0usize; n];
+        let mut i = 0;
+        while i < n {
+            if c[i] < i {
+                if i % 2 == 0 {
+                    perm.swap(0, i);
+                } else {
+                    perm.swap(c[i], i);
+                }
+                let l = len(&perm);
+                if l < best_len - 1e-12 {
+                    best_len = l;
+                    best = perm.clone();
+                }
+                c[i] += 1;
+                i = 0;
+            } else {
+                c[i] = 0;
+                i += 1;
+            }
+        }
+        return best;
+    }
+    let mut order = Vec::with_capacity(n);
+    let mut used = vec![false; n];
+    let mut prev = start;
+    for _ in 0..n {
+        let j = (0..n)
+            .filter(|&j| !used[j])
+            .min_by(|&a, &b| horizontal_distance(prev, points[a]).total_cmp(&horizontal_distance(prev, points[b])))
+            .expect("unvisited point");
+        used[j] = true;
+        order.push(j);
+        prev = points[j];
+    }
+    let mut improved = true;
+    while improved {
+        improved = false;
+        for i in 0..n {
+            for j in i + 1..n {
+                let mut cand = order.clone();
+                cand[i..=j].reverse();
+                if len(&cand) < len(&order) - 1e-9 {
+                    order = cand;
+                    improved = true;
+                }
+            }
+        }
+    }
+    order
+}
+
+/// Fewest hover slots for target `e` and the covariance scale c ≥ 1 that
+/// meets SNR_e^th with Σ_k W_k = c·R_d hovering straight above the target.
+/// c stays inside C3 (c − 1 ≤ tolerance) and C1 (c·P_d ≤ P_max).
+pub fn hover_slots(sc: &Scenario, e: usize) -> Result<(usize, f64)> {
+    let t = &sc.targets[e];
+    let m = sc.m() as f64;
+    // aᴴ R_d a at nadir = (P_d/M)·M² = P_d·M.
+    let per_slot = snr_scale(t.position, t.position, sc.altitude(), t.rcs_m2, sc.beta0(), sc.sensing_noise_w()) * sc.p_d_w() * m;
+    let c_max = (1.0 + sc.sensing.beampattern_tolerance * (1.0 - 1e-6)).min(sc.p_max_w() / sc.p_d_w());
+    let th = sc.snr_threshold(e);
+    let slots = (th / (per_slot * c_max)).ceil().max(1.0);
+    if slots > t.max_sensing_slots as f64 {
+        return Err(Error::Infeasible(format!(
+            "target {}: its SNR threshold {} dB needs {} sensing slots even at the best per-slot SNR {:.2} dB \
+             that C3 and P_max allow (hovering straight above it), but max_sensing_slots = {}",
+            t.name,
+            t.snr_min_db,
+            slots,
+            10.0 * (per_slot * c_max).log10(),
+            t.max_sensing_slots
+        )));
+    }
+    let slots = slots as usize;
+    let c = (th / (per_slot * slots as f64) * (1.0 + 1e-7)).max(1.0).min(c_max);
+    Ok((slots, c))
+}
+
+/// Distance flown in `m` slots with cruise speed `v` between two boundaries.
+fn profile(m: usize, v: f64, bs: Boundary, be: Boundary, a: f64, v_max: f64) -> Vec<f64> {
+    (1..=m)
+        .map(|j| {
+            let (lo, hi) = bounds(j, m, bs, be, a, v_max);
+            v.clamp(lo, hi.max(lo))
+        })
+        .collect()
+}
+
+fn bounds(j: usize, m: usize, bs: Boundary, be: Boundary, a: f64, v_max: f64) -> (f64, f64) {
+    let side = |b: Boundary, steps: f64| match b {
+        Boundary::AtMost(c) => (0.0, c + steps * a),
+        Boundary::Exact(c) => ((c - steps * a).max(0.0), c + steps * a),
+    };
+    let (l1, h1) = side(bs, (j - 1) as f64);
+    let (l2, h2) = side(be, (m - j) as f64);
+    (l1.max(l2), h1.min(h2).min(v_max))
+}
+
+/// Range of distances `m` slots can cover between the boundaries (per δt).
+fn reach(m: usize, bs: Boundary, be: Boundary, a: f64, v_max: f64) -> Option<(f64, f64)> {
+    let mut lo_sum = 0.0;
+    let mut hi_sum = 0.0;
+    for j in 1..=m {
+        let (lo, hi) = bounds(j, m, bs, be, a, v_max);
+        if lo > hi + 1e-12 {
+            return None;
+        }
+        lo_sum += lo;
+        hi_sum += hi;
+    }
+    Some((lo_sum, hi_sum))
+}
+
+/// Speeds for one straight leg of length `len` in exactly `m` slots.
+fn leg_speeds(len: f64, m: usize, dt: f64, bs: Boundary, be: Boundary, a: f64, v_max: f64) -> Option<Vec<f64>> {
+    if m == 0 {
+        return (len <= 1e-9).then(Vec::new);
+    }
+    let target = len / dt;
+    let (lo, hi) = reach(m, bs, be, a, v_max)?;
+    if target < lo - 1e-9 || target > hi + 1e-9 {
+        return None;
+    }
+    let (mut x0, mut x1) = (0.0, v_max);
+    for _ in 0..200 {
+        let mid = 0.5 * (x0 + x1);
+        let d: f64 = profile(m, mid, bs, be, a, v_max).iter().sum();
+        if d < target {
+            x0 = mid;
+        } else {
+            x1 = mid;
+        }
+    }
+    let mut u = profile(m, 0.5 * (x0 + x1), bs, be, a, v_max);
+    // Remove the last rounding so the leg ends exactly on its node: spread
+    // the residual over the slots that are strictly inside their bounds.
+    let resid = target - u.iter().sum::<f64>();
+    let free: Vec<usize> = (0..m)
+        .filter(|&i| {
+            let (lo, hi) = bounds(i + 1, m, bs, be, a, v_max);
+            u[i] > lo + 1e-9 && u[i] < hi - 1e-9
+        })
+        .collect();
+    if !free.is_empty() {
+        for &i in &free {
+            u[i] += resid / free.len() as f64;
+        }
+    }
+    Some(u)
+}
+
+/// Smallest slot count that can fly `len` at cruise speed ≤ `v`.
+fn min_slots(len: f64, dt: f64, v: f64, bs: Boundary, be: Boundary, a: f64, v_max: f64) -> Option<usize> {
+    if len <= 1e-9 {
+        return Some(0);
+    }
+    let target = len / dt;
+    (1..=100_000).find(|&m| {
+        let d: f64 = profile(m, v, bs, be, a, v_max).iter().sum();
+        d >= target - 1e-9 && reach(m, bs, be, a, v_max).is_some_and(|(lo, _)| lo <= target + 1e-9)
+    })
+}
+
+fn unit(a: [f64; 2], b: [f64; 2]) -> [f64; 2] {
+    let d = horizontal_distance(a, b);
+    if d <= 1e-12 {
+        [0.0, 0.0]
+    } else {
+        [(b[0] - a[0]) / d, (b[1] - a[1]) / d]
+    }
+}
+
+/// The heuristic trajectory and sensing schedule through `via` (see the module docs).
+pub fn heuristic_trajectory(sc: &Scenario, via: Via) -> Result<Trajectory> {
+    let mut points: Vec<([f64; 2], NodeKind)> = sc
+        .targets
+        .iter()
+        .enumerate()
+        .map(|(e, t)| (t.position, NodeKind::Target(e)))
+        .collect();
+    if via == Via::UsersAndTargets {
+        points.extend(sc.users.iter().map(|u| (u.position, NodeKind::User)));
+    }
+    let coords: Vec<[f64; 2]> = points.iter().map(|p| p.0).collect();
+    let order = shortest_order(sc.mission.start, sc.mission.end, &coords);
+    let mut nodes = vec![Node {
+        p: sc.mission.start,
+        kind: NodeKind::Start,
+    }];
+    for &i in &order {
+        let (p, kind) = points[i];
+        // A user point on top of its neighbour adds nothing to the path.
+        if kind == NodeKind::User && horizontal_distance(p, nodes.last().expect("start").p) < 1e-9 {
+            continue;
+        }
+        nodes.push(Node { p, kind });
+    }
+    nodes.push(Node {
+        p: sc.mission.end,
+        kind: NodeKind::End,
+    });
+    nodes.retain({
+        let end = sc.mission.end;
+        move |n| !(n.kind == NodeKind::User && horizontal_distance(n.p, end) < 1e-9)
+    });
+
+    let dt = sc.dt();
+    let a = sc.uav.a_max_mps2 * dt; // a_max·δt, the largest speed change per slot (C9)
+    let v_max = sc.uav.v_max_mps;
+    let n_total = sc.n_slots();
+
+    let mut hover = vec![(0usize, 1.0f64); sc.e()];
+    for (e, h) in hover.iter_mut().enumerate() {
+        *h = hover_slots(sc, e)?;
+    }
+    let hover_total: usize = hover.iter().map(|h| h.0).sum();
+    if hover_total > n_total {
+        return Err(Error::Infeasible(format!(
+            "the targets need {hover_total} hover slots in all, the mission has only N = {n_total}"
+        )));
+    }
+    let budget = n_total - hover_total;
+
+    let legs: Vec<(usize, usize)> = (0..nodes.len() - 1).map(|i| (i, i + 1)).collect();
+    let lens: Vec<f64> = legs.iter().map(|&(i, j)| horizontal_distance(nodes[i].p, nodes[j].p)).collect();
+    // Corner speed limit c_geom at node i (2c sin(φ/2) ≤ a).
+    let corner_limit = |i: usize| -> f64 {
+        let d1 = unit(nodes[i - 1].p, nodes[i].p);
+        let d2 = unit(nodes[i].p, nodes[i + 1].p);
+        let dx = [d2[0] - d1[0], d2[1] - d1[1]];
+        let two_sin = (dx[0] * dx[0] + dx[1] * dx[1]).sqrt(); // = 2 sin(φ/2)
+        if two_sin <= 1e-12 {
+            v_max
+        } else {
+            (a / two_sin).min(v_max)
+        }
+    };
+    let boundary = |node: usize, corner_speed: f64| -> Boundary {
+        match nodes[node].kind {
+            NodeKind::Start => Boundary::AtMost(if sc.mission.start_at_rest { a } else { v_max }),
+            NodeKind::End => Boundary::AtMost(if sc.mission.end_at_rest { a } else { v_max }),
+            NodeKind::Target(_) => Boundary::AtMost(a),
+            NodeKind::User => Boundary::Exact(corner_speed.min(corner_limit(node))),
+        }
+    };
+    let slots_for = |v: f64| -> Option<Vec<usize>> {
+        legs.iter()
+            .zip(&lens)
+            .map(|(&(i, j), &l)| min_slots(l, dt, v, boundary(i, v), boundary(j, v), a, v_max))
+            .collect()
+    };
+
+    let (v_star, _) = min_power_speed(&sc.uav.rotor, v_max);
+    let fastest = slots_for(v_max).ok_or_else(|| Error::Internal("no speed profile at v_max".into()))?;
+    if fastest.iter().sum::<usize>() > budget {
+        // Name the first target that cannot be reached in time.
+        let mut used = 0usize;
+        for (li, &(_, j)) in legs.iter().enumerate() {
+            used += fastest[li];
+            if let NodeKind::Target(e) = nodes[j].kind {
+                used += hover[e].0;
+                if used > n_total {
+                    let t = &sc.targets[e];
+                    return Err(Error::Infeasible(format!(
+                        "target {} at {:?} is out of reach within T = {} s: flying at v_max = {} m/s \
+                         (a_max = {} m/s²) along the shortest path and hovering {} slot(s) for sensing \
+                         needs {} slots up to it",
+                        t.name, t.position, sc.mission.duration_s, v_max, sc.uav.a_max_mps2, hover[e].0, used
+                    )));
+                }
+            }
+        }
+        return Err(Error::Infeasible(format!(
+            "the end point {:?} is out of reach within T = {} s: the shortest path through the targets at v_max = {} m/s \
+             with {} hover slots needs {} slots, N = {n_total}",
+            sc.mission.end,
+            sc.mission.duration_s,
+            v_max,
+            hover_total,
+            fastest.iter().sum::<usize>() + hover_total
+        )));
+    }
+    // Cruise as near v* as the budget allows.
+    let mut cruise = v_star;
+    let mut m = slots_for(v_star).unwrap_or_else(|| fastest.clone());
+    if m.iter().sum::<usize>() > budget {
+        let (mut lo, mut hi) = (v_star, v_max);
+        m = fastest.clone();
+        for _ in 0..60 {
+            let mid = 0.5 * (lo + hi);
+            match slots_for(mid) {
+                Some(s) if s.iter().sum::<usize>() <= budget => {
+                    hi = mid;
+                    m = s;
+                }
+                _ => lo = mid,
+            }
+        }
+        cruise = hi;
+    }
+    // Spread the spare slots over the legs that fly fastest.
+    let mut spare = budget - m.iter().sum::<usize>();
+    let movable: Vec<usize> = (0..legs.len()).filter(|&i| lens[i] > 1e-9).collect();
+    if movable.is_empty() && spare > 0 {
+        return Err(Error::Infeasible(
+            "start, targets and end coincide and no leg can absorb the spare time; hovering longer than the sensing slots is not modelled".into(),
+        ));
+    }
+    while spare > 0 {
+        let &i = movable
+            .iter()
+            .max_by(|&&x, &&y| (lens[x] / m[x] as f64).total_cmp(&(lens[y] / m[y] as f64)))
+            .expect("a leg");
+        m[i] += 1;
+        spare -= 1;
+    }
+
+    // Per-leg speeds; corners at the slower adjacent leg's mean speed.
+    let mean = |li: usize| if m[li] == 0 { cruise } else { lens[li] / (m[li] as f64 * dt) };
+    let mut corner_speed: Vec<f64> = (0..nodes.len())
+        .map(|i| {
+            if i == 0 || i == nodes.len() - 1 {
+                0.0
+            } else {
+                mean(i - 1).min(mean(i)).min(corner_limit(i))
+            }
+        })
+        .collect();
+    let mut speeds: Vec<Vec<f64>> = Vec::with_capacity(legs.len());
+    for (li, &(i, j)) in legs.iter().enumerate() {
+        let mut got = leg_speeds(lens[li], m[li], dt, boundary(i, corner_speed[i]), boundary(j, corner_speed[j]), a, v_max);
+        if got.is_none() {
+            // Slow both corners to a/2: any turn is then within a_max.
+            corner_speed[i] = corner_speed[i].min(0.5 * a);
+            corner_speed[j] = corner_speed[j].min(0.5 * a);
+            if li > 0 {
+                let (pi, pj) = legs[li - 1];
+                speeds[li - 1] = leg_speeds(lens[li - 1], m[li - 1], dt, boundary(pi, corner_speed[pi]), boundary(pj, corner_speed[pj]), a, v_max)
+                    .ok_or_else(|| Error::Internal(format!("leg {li} has no speed profile")))?;
+            }
+            got = leg_speeds(lens[li], m[li], dt, boundary(i, corner_speed[i]), boundary(j, corner_speed[j]), a, v_max);
+        }
+        speeds.push(got.ok_or_else(|| Error::Internal(format!("leg {} ({} m in {} slots) has no speed profile", li + 1, lens[li], m[li])))?);
+    }
+
+    // Assemble slots: leg, then hover at its end node if it is a target.
+    let mut velocities = Vec::with_capacity(n_total);
+    let mut sensing = Vec::with_capacity(n_total);
+    for (li, &(i, j)) in legs.iter().enumerate() {
+        let d = unit(nodes[i].p, nodes[j].p);
+        for &u in &speeds[li] {
+            velocities.push([d[0] * u, d[1] * u]);
+            sensing.push(None);
+        }
+        if let NodeKind::Target(e) = nodes[j].kind {
+            for _ in 0..hover[e].0 {
+                velocities.push([0.0, 0.0]);
+                sensing.push(Some(e));
+            }
+        }
+    }
+    if velocities.len() != n_total {
+        return Err(Error::Internal(format!("heuristic made {} slots, N = {n_total}", velocities.len())));
+    }
+    // Positions from the legs' nodes (exact at every node, no drift).
+    let mut positions = Vec::with_capacity(n_total);
+    let mut q = sc.mission.start;
+    let mut slot = 0;
+    for (li, &(i, j)) in legs.iter().enumerate() {
+        q = nodes[i].p;
+        let d = unit(nodes[i].p, nodes[j].p);
+        let mut s = 0.0;
+        for (idx, &u) in speeds[li].iter().enumerate() {
+            positions.push([nodes[i].p[0] + d[0] * s, nodes[i].p[1] + d[1] * s]);
+            s += u * dt;
+            if idx + 1 == speeds[li].len() {
+                q = nodes[j].p;
+            }
+            slot += 1;
+        }
+        if speeds[li].is_empty() {
+            q = nodes[j].p;
+        }
+        if let NodeKind::Target(e) = nodes[j].kind {
+            for _ in 0..hover[e].0 {
+                positions.push(nodes[j].p);
+                slot += 1;
+            }
+        }
+    }
+    let _ = (q, slot);
+    // Velocities consistent with the exact node positions (C8 holds exactly).
+    for n in 0..n_total {
+        let next = if n + 1 < n_total { positions[n + 1] } else { sc.mission.end };
+        if sensing[n].is_none() {
+            velocities[n] = [(next[0] - positions[n][0]) / dt, (next[1] - positions[n][1]) / dt];
+        }
+    }
+    Ok(Trajectory {
+        positions,
+        velocities,
+        sensing,
+    })
+}
+
+/// Beamformers for a fixed trajectory: in sensing slots, the whole
+/// covariance c·R_d on the beam of the user it serves best; elsewhere
+/// maximum-ratio beams w_k = √p_k h_k/‖h_k‖ with per-user powers p_k raised
+/// until every average rate meets R_min with a 1 % margin (C2), within C1.
+pub fn heuristic_beams(sc: &Scenario, traj: &Trajectory) -> Result<Vec<Vec<CVec>>> {
+    let (k, m) = (sc.k(), sc.m());
+    let n = traj.positions.len();
+    let spacing = sc.uav.antenna_spacing_wavelengths;
+    let noise = sc.user_noise_w();
+    let p_max = sc.p_max_w();
+    let chans: Vec<Vec<CVec>> = traj
+        .positions
+        .iter()
+        .map(|&q| {
+            sc.users
+                .iter()
+                .map(|u| user_channel(q, u.position, sc.altitude(), m, spacing, sc.beta0()))
+                .collect()
+        })
+        .collect();
+    let mut scales = vec![1.0; sc.e()];
+    for (e, s) in scales.iter_mut().enumerate() {
+        *s = hover_slots(sc, e)?.1;
+    }
+    let a0 = steering_vector_cos(1.0, m, spacing);
+    let zero = CVec::zeros(m);
+    // Sensing-slot beams are fixed; communication beams are unit directions.
+    let mut fixed: Vec<Option<Vec<CVec>>> = vec![None; n];
+    for i in 0..n {
+        if let Some(e) = traj.sensing[i] {
+            let amp = (scales[e] * sc.p_d_w() / m as f64).sqrt();
+            let best = (0..k)
+                .max_by(|&x, &y| chans[i][x].dotc(&a0).norm_sqr().total_cmp(&chans[i][y].dotc(&a0).norm_sqr()))
+                .expect("K >= 1");
+            let mut b = vec![zero.clone(); k];
+            b[best] = &a0 * Complex64::new(amp, 0.0);
+            fixed[i] = Some(b);
+        }
+    }
+    let dirs: Vec<Vec<CVec>> = chans
+        .iter()
+        .map(|hs| hs.iter().map(|h| h / Complex64::new(h.norm(), 0.0)).collect())
+        .collect();
+    let build = |p: &[f64]| -> Vec<Vec<CVec>> {
+        (0..n)
+            .map(|i| match &fixed[i] {
+                Some(b) => b.clone(),
+                None => (0..k).map(|kk| &dirs[i][kk] * Complex64::new(p[kk].sqrt(), 0.0)).collect(),
+            })
+            .collect()
+    };
+    let avg_rate = |beams: &[Vec<CVec>], kk: usize| -> f64 {
+        (0..n).map(|i| rate(sinr(&chans[i][kk], &beams[i], kk, None, noise))).sum::<f64>() / n as f64
+    };
+    let target: Vec<f64> = sc.users.iter().map(|u| u.min_rate_bps_hz * 1.01 + 1e-6).collect();
+    let mut p = vec![0.0; k];
+    let mut met = false;
+    for _round in 0..200 {
+        let before = p.clone();
+        for kk in 0..k {
+            let mut trial = p.clone();
+            trial[kk] = 0.0;
+            if avg_rate(&build(&trial), kk) >= target[kk] {
+                p[kk] = 0.0;
+                continue;
+            }
+            let (mut lo, mut hi) = (0.0, p_max);
+            for _ in 0..100 {
+                let mid = 0.5 * (lo + hi);
+                trial[kk] = mid;
+                if avg_rate(&build(&trial), kk) >= target[kk] {
+                    hi = mid;
+                } else {
+                    lo = mid;
+                }
+            }
+            p[kk] = hi;
+        }
+        let beams = build(&p);
+        met = (0..k).all(|kk| avg_rate(&beams, kk) >= sc.users[kk].min_rate_bps_hz * (1.0 + 1e-4));
+        let change = p.iter().zip(&before).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+        if met && change <= 1e-12 + 1e-9 * p.iter().cloned().fold(0.0, f64::max) {
+            break;
+        }
+    }
+    if !met || p.iter().sum::<f64>() > p_max {
+        let beams = build(&p);
+        let worst = (0..k)
+            .min_by(|&x, &y| (avg_rate(&beams, x) - sc.users[x].min_rate_bps_hz).total_cmp(&(avg_rate(&beams, y) - sc.users[y].min_rate_bps_hz)))
+            .expect("K >= 1");
+        return Err(Error::Infeasible(format!(
+            "user {}: maximum-ratio beams within P_max = {} W reach only {:.3} of {} bps/Hz on the heuristic trajectory",
+            sc.users[worst].name,
+            p_max,
+            avg_rate(&beams, worst),
+            sc.users[worst].min_rate_bps_hz
+        )));
+    }
+    Ok(build(&p))
+}
+
+/// The whole heuristic decision: trajectory, schedule and beams.
+pub fn heuristic_decision(sc: &Scenario, via: Via) -> Result<Decision> {
+    let traj = heuristic_trajectory(sc, via)?;
+    let beams = heuristic_beams(sc, &traj)?;
+    let n = traj.positions.len();
+    Ok(Decision {
+        positions: traj.positions,
+        velocities: traj.velocities,
+        sensing: traj.sensing,
+        beams,
+        sensing_beams: vec![None; n],
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn shortest_order_exhaustive_beats_greedy() {
+        // start (0,0), end (10,0); points at x = 8, 2, 5 on the axis: best order 2, 5, 8.
+        let o = shortest_order([0.0, 0.0], [10.0, 0.0], &[[8.0, 0.0], [2.0, 0.0], [5.0, 0.0]]);
+        assert_eq!(o, vec![1, 2, 0]);
+    }
+
+    #[test]
+    fn leg_profile_from_rest_to_rest_hits_length() {
+        // 100 m in 12 slots, δt = 1, a = 5 m/s per slot, v_max 15.
+        let u = leg_speeds(100.0, 12, 1.0, Boundary::AtMost(5.0), Boundary::AtMost(5.0), 5.0, 15.0).unwrap();
+        assert!((u.iter().sum::<f64>() - 100.0).abs() < 1e-9);
+        assert!(u[0] <= 5.0 + 1e-12 && u[11] <= 5.0 + 1e-12);
+        for w in u.windows(2) {
+            assert!((w[1] - w[0]).abs() <= 5.0 + 1e-9);
+        }
+    }
+}

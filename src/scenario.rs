@@ -1,0 +1,445 @@
+//! The scenario (`missions/*.toml`, see `shared/spec/scenario-format.md`):
+//! everything the planner needs for one ISAC mission, parsed strictly
+//! (unknown keys are errors) and validated value by value.
+
+use std::fmt;
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+/// Why a scenario file was rejected. Its message names the file, the key and,
+/// for TOML syntax errors, the line and column.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ScenarioError {
+    pub file: PathBuf,
+    /// Dotted key path (`uav.v_max_mps`, `targets[1].rcs_m2`), when known.
+    pub key: Option<String>,
+    /// 1-based line and column of a syntax or type error.
+    pub line_col: Option<(usize, usize)>,
+    pub message: String,
+}
+
+impl fmt::Display for ScenarioError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}", self.file.display())?;
+        if let Some((l, c)) = self.line_col {
+            write!(f, ":{l}:{c}")?;
+        }
+        if let Some(k) = &self.key {
+            write!(f, ": key `{k}`")?;
+        }
+        write!(f, ": {}", self.message)
+    }
+}
+
+impl std::error::Error for ScenarioError {}
+
+/// `[mission]`
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MissionSection {
+    pub name: String,
+    /// T, total flying time in s.
+    pub duration_s: f64,
+    /// δt in s; N = T/δt must be an integer.
+    pub slot_s: f64,
+    /// H, fixed flight altitude above home.
+    pub altitude_m: f64,
+    /// q_I
+    pub start: [f64; 2],
+    /// q_F
+    pub end: [f64; 2],
+    #[serde(default = "yes")]
+    pub start_at_rest: bool,
+    #[serde(default = "yes")]
+    pub end_at_rest: bool,
+}
+
+fn yes() -> bool {
+    true
+}
+
+/// `[origin]`: the WGS84 anchor of the local East/North frame.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Origin {
+    pub lat_deg: f64,
+    pub lon_deg: f64,
+    #[serde(default)]
+    pub alt_amsl_m: f64,
+}
+
+/// `[uav.rotor]`: Zeng, Xu and Zhang's rotary-wing propulsion model.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Rotor {
+    /// P_o
+    pub blade_profile_power_w: f64,
+    /// P_i
+    pub induced_power_w: f64,
+    /// Ω (rad/s)
+    pub blade_angular_velocity_rps: f64,
+    /// r; U_tip = Ω r
+    pub rotor_radius_m: f64,
+    /// v_0
+    pub mean_induced_velocity_mps: f64,
+    /// r_0 (d_0 in Zeng's paper)
+    pub fuselage_drag_ratio: f64,
+    /// ρ
+    pub air_density_kgpm3: f64,
+    /// s (dimensionless)
+    pub rotor_solidity: f64,
+    /// A_r
+    pub rotor_disc_area_m2: f64,
+}
+
+/// `[uav]`
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Uav {
+    pub v_max_mps: f64,
+    pub a_max_mps2: f64,
+    /// M, antennas of the uniform linear array.
+    pub antennas: i64,
+    #[serde(default = "half")]
+    pub antenna_spacing_wavelengths: f64,
+    pub p_max_dbm: f64,
+    pub rotor: Rotor,
+}
+
+fn half() -> f64 {
+    0.5
+}
+
+/// `[channel]`
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ChannelSection {
+    pub beta0_db: f64,
+    pub noise_dbm: f64,
+}
+
+/// `[sensing]`
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SensingSection {
+    pub noise_dbm: f64,
+    pub desired_power_dbm: f64,
+    /// C3: ‖Σ_k W_k − R_d‖_F ≤ tolerance·‖R_d‖_F.
+    pub beampattern_tolerance: f64,
+}
+
+/// `[[users]]`
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct User {
+    pub name: String,
+    pub position: [f64; 2],
+    /// R_min^k in bps/Hz, average over the mission (C2).
+    pub min_rate_bps_hz: f64,
+}
+
+/// `[[targets]]`
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Target {
+    pub name: String,
+    pub position: [f64; 2],
+    /// ϑ_e
+    pub rcs_m2: f64,
+    /// SNR_e^th in dB (C4).
+    pub snr_min_db: f64,
+    /// N_s^max (C6).
+    pub max_sensing_slots: i64,
+    /// D (C7).
+    pub hover_radius_m: f64,
+}
+
+/// `[solver]`
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SolverSection {
+    #[serde(default = "default_iters")]
+    pub max_iterations: i64,
+    #[serde(default = "default_tol")]
+    pub tolerance: f64,
+}
+
+fn default_iters() -> i64 {
+    30
+}
+fn default_tol() -> f64 {
+    1e-3
+}
+
+impl Default for SolverSection {
+    fn default() -> Self {
+        SolverSection {
+            max_iterations: default_iters(),
+            tolerance: default_tol(),
+        }
+    }
+}
+
+/// A whole scenario file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scenario {
+    pub mission: MissionSection,
+    pub origin: Origin,
+    pub uav: Uav,
+    pub channel: ChannelSection,
+    pub sensing: SensingSection,
+    pub users: Vec<User>,
+    #[serde(default)]
+    pub targets: Vec<Target>,
+    #[serde(default)]
+    pub solver: SolverSection,
+}
+
+/// dBm → W.
+pub fn dbm_to_w(dbm: f64) -> f64 {
+    10f64.powf((dbm - 30.0) / 10.0)
+}
+
+/// dB → linear.
+pub fn db_to_lin(db: f64) -> f64 {
+    10f64.powf(db / 10.0)
+}
+
+/// linear → dB.
+pub fn lin_to_db(x: f64) -> f64 {
+    10.0 * x.log10()
+}
+
+impl Scenario {
+    /// Reads, parses and validates a scenario file.
+    pub fn from_path(path: &Path) -> Result<Scenario, ScenarioError> {
+        let text = std::fs::read_to_string(path).map_err(|e| ScenarioError {
+            file: path.to_path_buf(),
+            key: None,
+            line_col: None,
+            message: format!("cannot read the file: {e}"),
+        })?;
+        Scenario::from_toml_str(&text, path)
+    }
+
+    /// Parses and validates scenario text; `file` names it in errors.
+    pub fn from_toml_str(text: &str, file: &Path) -> Result<Scenario, ScenarioError> {
+        let scenario: Scenario = toml::from_str(text).map_err(|e| {
+            let line_col = e.span().map(|s| line_col(text, s.start));
+            ScenarioError {
+                file: file.to_path_buf(),
+                key: None,
+                line_col,
+                message: e.message().trim().to_string(),
+            }
+        })?;
+        scenario.validate().map_err(|(key, message)| ScenarioError {
+            file: file.to_path_buf(),
+            key: Some(key),
+            line_col: None,
+            message,
+        })?;
+        Ok(scenario)
+    }
+
+    /// Checks every value; returns the offending key and why.
+    fn validate(&self) -> Result<(), (String, String)> {
+        let m = &self.mission;
+        positive("mission.duration_s", m.duration_s)?;
+        positive("mission.slot_s", m.slot_s)?;
+        positive("mission.altitude_m", m.altitude_m)?;
+        point("mission.start", m.start)?;
+        point("mission.end", m.end)?;
+        if m.name.trim().is_empty() {
+            return Err(("mission.name".into(), "must not be empty".into()));
+        }
+        let n = m.duration_s / m.slot_s;
+        if (n - n.round()).abs() > 1e-9 * n.max(1.0) || n.round() < 1.0 {
+            return Err((
+                "mission.slot_s".into(),
+                format!(
+                    "duration_s / slot_s = {} / {} = {n} must be a whole number of slots (N >= 1)",
+                    m.duration_s, m.slot_s
+                ),
+            ));
+        }
+        if n.round() > 100_000.0 {
+            return Err(("mission.slot_s".into(), format!("N = {n} slots is more than 100000")));
+        }
+        let o = &self.origin;
+        if !(o.lat_deg.is_finite() && (-90.0..=90.0).contains(&o.lat_deg)) {
+            return Err(("origin.lat_deg".into(), format!("{} is not a latitude in [-90, 90]", o.lat_deg)));
+        }
+        if !(o.lon_deg.is_finite() && (-180.0..=180.0).contains(&o.lon_deg)) {
+            return Err(("origin.lon_deg".into(), format!("{} is not a longitude in [-180, 180]", o.lon_deg)));
+        }
+        finite("origin.alt_amsl_m", o.alt_amsl_m)?;
+        let u = &self.uav;
+        positive("uav.v_max_mps", u.v_max_mps)?;
+        positive("uav.a_max_mps2", u.a_max_mps2)?;
+        if u.antennas < 1 || u.antennas > 64 {
+            return Err(("uav.antennas".into(), format!("{} must be between 1 and 64", u.antennas)));
+        }
+        positive("uav.antenna_spacing_wavelengths", u.antenna_spacing_wavelengths)?;
+        finite("uav.p_max_dbm", u.p_max_dbm)?;
+        let r = &u.rotor;
+        positive("uav.rotor.blade_profile_power_w", r.blade_profile_power_w)?;
+        positive("uav.rotor.induced_power_w", r.induced_power_w)?;
+        positive("uav.rotor.blade_angular_velocity_rps", r.blade_angular_velocity_rps)?;
+        positive("uav.rotor.rotor_radius_m", r.rotor_radius_m)?;
+        positive("uav.rotor.mean_induced_velocity_mps", r.mean_induced_velocity_mps)?;
+        non_negative("uav.rotor.fuselage_drag_ratio", r.fuselage_drag_ratio)?;
+        positive("uav.rotor.air_density_kgpm3", r.air_density_kgpm3)?;
+        positive("uav.rotor.rotor_solidity", r.rotor_solidity)?;
+        positive("uav.rotor.rotor_disc_area_m2", r.rotor_disc_area_m2)?;
+        finite("channel.beta0_db", self.channel.beta0_db)?;
+        finite("channel.noise_dbm", self.channel.noise_dbm)?;
+        let s = &self.sensing;
+        finite("sensing.noise_dbm", s.noise_dbm)?;
+        finite("sensing.desired_power_dbm", s.desired_power_dbm)?;
+        positive("sensing.beampattern_tolerance", s.beampattern_tolerance)?;
+        if s.desired_power_dbm > u.p_max_dbm {
+            return Err((
+                "sensing.desired_power_dbm".into(),
+                format!(
+                    "{} dBm exceeds uav.p_max_dbm = {} dBm: the desired beam R_d cannot be transmitted (C1)",
+                    s.desired_power_dbm, u.p_max_dbm
+                ),
+            ));
+        }
+        if self.users.is_empty() {
+            return Err(("users".into(), "at least one [[users]] entry is required (K >= 1)".into()));
+        }
+        let mut names = std::collections::HashSet::new();
+        for (i, us) in self.users.iter().enumerate() {
+            let p = format!("users[{i}]");
+            if us.name.trim().is_empty() {
+                return Err((format!("{p}.name"), "must not be empty".into()));
+            }
+            if !names.insert(us.name.clone()) {
+                return Err((format!("{p}.name"), format!("duplicate name \"{}\"", us.name)));
+            }
+            point(&format!("{p}.position"), us.position)?;
+            non_negative(&format!("{p}.min_rate_bps_hz"), us.min_rate_bps_hz)?;
+        }
+        let mut tnames = std::collections::HashSet::new();
+        for (i, t) in self.targets.iter().enumerate() {
+            let p = format!("targets[{i}]");
+            if t.name.trim().is_empty() {
+                return Err((format!("{p}.name"), "must not be empty".into()));
+            }
+            if !tnames.insert(t.name.clone()) {
+                return Err((format!("{p}.name"), format!("duplicate name \"{}\"", t.name)));
+            }
+            point(&format!("{p}.position"), t.position)?;
+            positive(&format!("{p}.rcs_m2"), t.rcs_m2)?;
+            finite(&format!("{p}.snr_min_db"), t.snr_min_db)?;
+            if t.max_sensing_slots < 1 {
+                return Err((format!("{p}.max_sensing_slots"), format!("{} must be >= 1", t.max_sensing_slots)));
+            }
+            positive(&format!("{p}.hover_radius_m"), t.hover_radius_m)?;
+        }
+        if self.solver.max_iterations < 1 {
+            return Err(("solver.max_iterations".into(), format!("{} must be >= 1", self.solver.max_iterations)));
+        }
+        positive("solver.tolerance", self.solver.tolerance)?;
+        Ok(())
+    }
+
+    /// N = T / δt.
+    pub fn n_slots(&self) -> usize {
+        (self.mission.duration_s / self.mission.slot_s).round() as usize
+    }
+    /// δt
+    pub fn dt(&self) -> f64 {
+        self.mission.slot_s
+    }
+    /// H
+    pub fn altitude(&self) -> f64 {
+        self.mission.altitude_m
+    }
+    /// M
+    pub fn m(&self) -> usize {
+        self.uav.antennas as usize
+    }
+    /// K
+    pub fn k(&self) -> usize {
+        self.users.len()
+    }
+    /// E
+    pub fn e(&self) -> usize {
+        self.targets.len()
+    }
+    /// β₀ (linear).
+    pub fn beta0(&self) -> f64 {
+        db_to_lin(self.channel.beta0_db)
+    }
+    /// σ_k² in W.
+    pub fn user_noise_w(&self) -> f64 {
+        dbm_to_w(self.channel.noise_dbm)
+    }
+    /// σ_e² in W.
+    pub fn sensing_noise_w(&self) -> f64 {
+        dbm_to_w(self.sensing.noise_dbm)
+    }
+    /// P_max in W.
+    pub fn p_max_w(&self) -> f64 {
+        dbm_to_w(self.uav.p_max_dbm)
+    }
+    /// P_d in W.
+    pub fn p_d_w(&self) -> f64 {
+        dbm_to_w(self.sensing.desired_power_dbm)
+    }
+    /// SNR_e^th (linear).
+    pub fn snr_threshold(&self, e: usize) -> f64 {
+        db_to_lin(self.targets[e].snr_min_db)
+    }
+    /// Index of a target by name.
+    pub fn target_index(&self, name: &str) -> Option<usize> {
+        self.targets.iter().position(|t| t.name == name)
+    }
+}
+
+fn line_col(text: &str, offset: usize) -> (usize, usize) {
+    let offset = offset.min(text.len());
+    let before = &text[..offset];
+    let line = before.matches('\n').count() + 1;
+    let col = before.rsplit('\n').next().map(|l| l.chars().count()).unwrap_or(0) + 1;
+    (line, col)
+}
+
+fn finite(key: &str, v: f64) -> Result<(), (String, String)> {
+    if v.is_finite() {
+        Ok(())
+    } else {
+        Err((key.into(), format!("{v} is not a finite number")))
+    }
+}
+
+fn positive(key: &str, v: f64) -> Result<(), (String, String)> {
+    finite(key, v)?;
+    if v > 0.0 {
+        Ok(())
+    } else {
+        Err((key.into(), format!("{v} must be > 0")))
+    }
+}
+
+fn non_negative(key: &str, v: f64) -> Result<(), (String, String)> {
+    finite(key, v)?;
+    if v >= 0.0 {
+        Ok(())
+    } else {
+        Err((key.into(), format!("{v} must be >= 0")))
+    }
+}
+
+fn point(key: &str, p: [f64; 2]) -> Result<(), (String, String)> {
+    if p.iter().all(|x| x.is_finite() && x.abs() <= 1e6) {
+        Ok(())
+    } else {
+        Err((key.into(), format!("{p:?} is not a finite position within 1000 km of the origin")))
+    }
+}
