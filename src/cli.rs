@@ -9,7 +9,7 @@ use clap::{Parser, Subcommand, ValueEnum};
 use crate::error::{Error, Result};
 use crate::evaluate::{evaluate, finish_plan, Evaluation};
 use crate::optimize::heuristic::{heuristic_decision, Via};
-use crate::plan::{Iteration, Plan};
+use crate::plan::{Iteration, Plan, SolveReport};
 use crate::scenario::Scenario;
 
 /// Energy-aware trajectory and beamforming planner for UAV-enabled ISAC.
@@ -73,7 +73,11 @@ pub enum Command {
 pub fn run(cli: &Cli) -> Result<()> {
     match &cli.command {
         Command::Check { scenario } => check(scenario),
-        Command::Plan { scenario, out, scheme } => plan(scenario, out, *scheme, cli.quiet),
+        Command::Plan {
+            scenario,
+            out,
+            scheme,
+        } => plan(scenario, out, *scheme, cli.quiet),
         Command::Evaluate { plan, scenario } => evaluate_cmd(plan, scenario),
     }
 }
@@ -98,9 +102,20 @@ fn check(path: &Path) -> Result<()> {
         sc.uav.v_max_mps,
         sc.uav.a_max_mps2,
         sc.k(),
-        sc.users.iter().map(|u| format!("{} ≥ {} bps/Hz", u.name, u.min_rate_bps_hz)).collect::<Vec<_>>().join(", "),
+        sc.users
+            .iter()
+            .map(|u| format!("{} ≥ {} bps/Hz", u.name, u.min_rate_bps_hz))
+            .collect::<Vec<_>>()
+            .join(", "),
         sc.e(),
-        sc.targets.iter().map(|t| format!("{} ≥ {} dB in ≤ {} slots", t.name, t.snr_min_db, t.max_sensing_slots)).collect::<Vec<_>>().join(", "),
+        sc.targets
+            .iter()
+            .map(|t| format!(
+                "{} ≥ {} dB in ≤ {} slots",
+                t.name, t.snr_min_db, t.max_sensing_slots
+            ))
+            .collect::<Vec<_>>()
+            .join(", "),
         sc.origin.lat_deg,
         sc.origin.lon_deg,
         sc.origin.alt_amsl_m,
@@ -114,7 +129,20 @@ pub fn plan_scheme(sc: &Scenario, scheme: Scheme) -> Result<Plan> {
     let (mut plan, ev) = match scheme {
         Scheme::Heuristic => {
             let d = heuristic_decision(sc, Via::Targets)?;
-            finish_plan(sc, "heuristic", &d)?
+            let (mut plan, ev) = finish_plan(sc, "heuristic", &d)?;
+            plan.iterations = vec![Iteration {
+                objective_w: plan.average_power_w,
+                seconds: t0.elapsed().as_secs_f64(),
+                step: Some("heuristic (maximum-ratio beams)".into()),
+                accepted: Some(true),
+            }];
+            plan.report = Some(SolveReport {
+                notes: vec![
+                    "heuristic trajectory via the targets (shortest order), maximum-ratio beams scaled to meet every rate with a 1 % margin, c·R_d in sensing slots".into(),
+                ],
+                ..SolveReport::default()
+            });
+            (plan, ev)
         }
         other => {
             return Err(Error::BadInput(format!(
@@ -130,12 +158,6 @@ pub fn plan_scheme(sc: &Scenario, scheme: Scheme) -> Result<Plan> {
         )));
     }
     plan.solve_seconds = t0.elapsed().as_secs_f64();
-    plan.iterations = vec![Iteration {
-        objective_w: plan.average_power_w,
-        seconds: plan.solve_seconds,
-        step: Some("heuristic".into()),
-        accepted: Some(true),
-    }];
     Ok(plan)
 }
 
@@ -165,7 +187,10 @@ pub fn print_summary(plan: &Plan) {
         println!("  user {}: {:.4} bps/Hz", u.name, u.rate_bps_hz);
     }
     for t in &plan.targets {
-        println!("  target {}: SNR {:.3} dB, hover slots {:?}", t.name, t.snr_db, t.sensing_slots);
+        println!(
+            "  target {}: SNR {:.3} dB, hover slots {:?}",
+            t.name, t.snr_db, t.sensing_slots
+        );
     }
 }
 
@@ -197,7 +222,12 @@ fn print_evaluation(plan: &Plan, ev: &Evaluation) {
     }
     for (e, t) in plan.targets.iter().enumerate() {
         if e < f.snr.len() {
-            println!("  target {}: SNR {:.4} dB in slots {:?}", t.name, f.snr_db(e), f.sensing_slots[e]);
+            println!(
+                "  target {}: SNR {:.4} dB in slots {:?}",
+                t.name,
+                f.snr_db(e),
+                f.sensing_slots[e]
+            );
         }
     }
     if ev.violations.is_empty() {

@@ -99,9 +99,15 @@ fn beams_of(slot: &Slot, k: usize, m: usize) -> Result<(Vec<CVec>, Option<CVec>)
             )));
         }
         if v.iter().any(|c| !c[0].is_finite() || !c[1].is_finite()) {
-            return Err(Error::BadInput(format!("slot {}: {what} has a non-finite entry", slot.n)));
+            return Err(Error::BadInput(format!(
+                "slot {}: {what} has a non-finite entry",
+                slot.n
+            )));
         }
-        Ok(CVec::from_iterator(m, v.iter().map(|c| Complex64::new(c[0], c[1]))))
+        Ok(CVec::from_iterator(
+            m,
+            v.iter().map(|c| Complex64::new(c[0], c[1])),
+        ))
     };
     if slot.beamformers.len() != k {
         return Err(Error::BadInput(format!(
@@ -156,10 +162,16 @@ pub fn evaluate(plan: &Plan, sc: &Scenario) -> Result<Evaluation> {
         )));
     }
     if !near(plan.slot_s, dt, dt) {
-        return Err(Error::BadInput(format!("plan slot_s {} != scenario slot_s {dt}", plan.slot_s)));
+        return Err(Error::BadInput(format!(
+            "plan slot_s {} != scenario slot_s {dt}",
+            plan.slot_s
+        )));
     }
     if !near(plan.altitude_m, h, h) {
-        return Err(Error::BadInput(format!("plan altitude_m {} != scenario altitude_m {h}", plan.altitude_m)));
+        return Err(Error::BadInput(format!(
+            "plan altitude_m {} != scenario altitude_m {h}",
+            plan.altitude_m
+        )));
     }
     let mut beams = Vec::with_capacity(n_slots);
     for s in &plan.slots {
@@ -177,10 +189,21 @@ pub fn evaluate(plan: &Plan, sc: &Scenario) -> Result<Evaluation> {
     // --- kinematics, start, end (C8 as corrected: q[n] = q[n−1] + v[n]δt, erratum 7)
     for (i, s) in plan.slots.iter().enumerate() {
         if s.n != i + 1 {
-            push("kinematics", format!("slot at index {i} is numbered {} (expected {})", s.n, i + 1));
+            push(
+                "kinematics",
+                format!("slot at index {i} is numbered {} (expected {})", s.n, i + 1),
+            );
         }
-        if !(s.position.iter().chain(s.velocity.iter()).all(|x| x.is_finite())) {
-            push("kinematics", format!("slot {}: non-finite position or velocity", s.n));
+        if !(s
+            .position
+            .iter()
+            .chain(s.velocity.iter())
+            .all(|x| x.is_finite()))
+        {
+            push(
+                "kinematics",
+                format!("slot {}: non-finite position or velocity", s.n),
+            );
         }
     }
     let scale = sc
@@ -193,29 +216,56 @@ pub fn evaluate(plan: &Plan, sc: &Scenario) -> Result<Evaluation> {
     if norm2(sub(first, sc.mission.start)) > REL_TOL * scale {
         push(
             "start",
-            format!("slot 1 starts at {:?}, the scenario's start is {:?}", first, sc.mission.start),
+            format!(
+                "slot 1 starts at {:?}, the scenario's start is {:?}",
+                first, sc.mission.start
+            ),
         );
     }
     for w in plan.slots.windows(2) {
-        let want = [w[0].position[0] + w[0].velocity[0] * dt, w[0].position[1] + w[0].velocity[1] * dt];
+        let want = [
+            w[0].position[0] + w[0].velocity[0] * dt,
+            w[0].position[1] + w[0].velocity[1] * dt,
+        ];
         let gap = norm2(sub(w[1].position, want));
         if gap > REL_TOL * scale {
             push(
                 "kinematics",
                 format!(
                     "slot {} starts at {:?} but q[{}] + v[{}]·δt = {:?} ({gap:.3e} m apart)",
-                    w[1].n, w[1].position, w[0].n - 1, w[0].n, want
+                    w[1].n,
+                    w[1].position,
+                    w[0].n - 1,
+                    w[0].n,
+                    want
                 ),
             );
         }
     }
     let last = plan.slots.last().expect("N >= 1");
-    let q_end = [last.position[0] + last.velocity[0] * dt, last.position[1] + last.velocity[1] * dt];
+    let q_end = [
+        last.position[0] + last.velocity[0] * dt,
+        last.position[1] + last.velocity[1] * dt,
+    ];
     if norm2(sub(q_end, sc.mission.end)) > REL_TOL * scale {
-        push("end", format!("the last slot ends at {:?}, the scenario's end is {:?}", q_end, sc.mission.end));
+        push(
+            "end",
+            format!(
+                "the last slot ends at {:?}, the scenario's end is {:?}",
+                q_end, sc.mission.end
+            ),
+        );
     }
-    if norm2(sub(plan.end, sc.mission.end)) > REL_TOL * scale || norm2(sub(plan.start, sc.mission.start)) > REL_TOL * scale {
-        push("kinematics", format!("plan start/end {:?}/{:?} differ from the scenario's", plan.start, plan.end));
+    if norm2(sub(plan.end, sc.mission.end)) > REL_TOL * scale
+        || norm2(sub(plan.start, sc.mission.start)) > REL_TOL * scale
+    {
+        push(
+            "kinematics",
+            format!(
+                "plan start/end {:?}/{:?} differ from the scenario's",
+                plan.start, plan.end
+            ),
+        );
     }
 
     // --- C10 speed, C9 acceleration
@@ -224,22 +274,40 @@ pub fn evaluate(plan: &Plan, sc: &Scenario) -> Result<Evaluation> {
     for s in &plan.slots {
         let speed = norm2(s.velocity);
         if !within(speed, v_max) {
-            push("C10", format!("slot {}: speed {speed:.4} m/s > v_max {v_max} m/s", s.n));
+            push(
+                "C10",
+                format!("slot {}: speed {speed:.4} m/s > v_max {v_max} m/s", s.n),
+            );
         }
         if s.sensing_target.is_some() && speed > REL_TOL {
-            push("C10", format!("slot {}: sensing while moving at {speed:.4} m/s (must hover, v = 0)", s.n));
+            push(
+                "C10",
+                format!(
+                    "slot {}: sensing while moving at {speed:.4} m/s (must hover, v = 0)",
+                    s.n
+                ),
+            );
         }
     }
     if sc.mission.start_at_rest {
         let d = norm2(plan.slots[0].velocity);
         if !within(d, dv_max) {
-            push("C9", format!("slot 1: speed {d:.4} m/s from rest exceeds a_max·δt = {dv_max} m/s"));
+            push(
+                "C9",
+                format!("slot 1: speed {d:.4} m/s from rest exceeds a_max·δt = {dv_max} m/s"),
+            );
         }
     }
     for w in plan.slots.windows(2) {
         let d = norm2(sub(w[1].velocity, w[0].velocity));
         if !within(d, dv_max) {
-            push("C9", format!("slots {}→{}: |Δv| = {d:.4} m/s > a_max·δt = {dv_max} m/s", w[0].n, w[1].n));
+            push(
+                "C9",
+                format!(
+                    "slots {}→{}: |Δv| = {d:.4} m/s > a_max·δt = {dv_max} m/s",
+                    w[0].n, w[1].n
+                ),
+            );
         }
     }
     if sc.mission.end_at_rest {
@@ -256,7 +324,10 @@ pub fn evaluate(plan: &Plan, sc: &Scenario) -> Result<Evaluation> {
     for (s, (b, sb)) in plan.slots.iter().zip(&beams) {
         let p = transmit_power(b, sb.as_ref());
         if !within(p, p_max) {
-            push("C1", format!("slot {}: transmit power {p:.6} W > P_max {p_max} W", s.n));
+            push(
+                "C1",
+                format!("slot {}: transmit power {p:.6} W > P_max {p_max} W", s.n),
+            );
         }
         slot_tx.push(p);
         slot_prop.push(propulsion_power(&sc.uav.rotor, norm2(s.velocity)));
@@ -267,7 +338,14 @@ pub fn evaluate(plan: &Plan, sc: &Scenario) -> Result<Evaluation> {
     let mut rates = vec![0.0; k];
     for (s, (b, sb)) in plan.slots.iter().zip(&beams) {
         for (ki, u) in sc.users.iter().enumerate() {
-            let hk = user_channel(s.position, u.position, h, m, sc.uav.antenna_spacing_wavelengths, sc.beta0());
+            let hk = user_channel(
+                s.position,
+                u.position,
+                h,
+                m,
+                sc.uav.antenna_spacing_wavelengths,
+                sc.beta0(),
+            );
             rates[ki] += rate(sinr(&hk, b, ki, sb.as_ref(), noise));
         }
     }
@@ -276,7 +354,10 @@ pub fn evaluate(plan: &Plan, sc: &Scenario) -> Result<Evaluation> {
         if !within(u.min_rate_bps_hz, rates[ki]) {
             push(
                 "C2",
-                format!("user {}: average rate {:.6} bps/Hz < {} bps/Hz", u.name, rates[ki], u.min_rate_bps_hz),
+                format!(
+                    "user {}: average rate {:.6} bps/Hz < {} bps/Hz",
+                    u.name, rates[ki], u.min_rate_bps_hz
+                ),
             );
         }
     }
@@ -288,9 +369,17 @@ pub fn evaluate(plan: &Plan, sc: &Scenario) -> Result<Evaluation> {
     let mut snr = vec![0.0; e_count];
     let mut sensing_slots = vec![Vec::new(); e_count];
     for (s, (b, sb)) in plan.slots.iter().zip(&beams) {
-        let Some(name) = &s.sensing_target else { continue };
+        let Some(name) = &s.sensing_target else {
+            continue;
+        };
         let Some(e) = sc.target_index(name) else {
-            push("C11", format!("slot {}: sensing_target \"{name}\" is not a target of the scenario", s.n));
+            push(
+                "C11",
+                format!(
+                    "slot {}: sensing_target \"{name}\" is not a target of the scenario",
+                    s.n
+                ),
+            );
             continue;
         };
         let t = &sc.targets[e];
@@ -300,14 +389,20 @@ pub fn evaluate(plan: &Plan, sc: &Scenario) -> Result<Evaluation> {
         if !within(dev, c3_bound) {
             push(
                 "C3",
-                format!("slot {} target {name}: ‖ΣW − R_d‖_F = {dev:.6} W > {c3_bound:.6} W", s.n),
+                format!(
+                    "slot {} target {name}: ‖ΣW − R_d‖_F = {dev:.6} W > {c3_bound:.6} W",
+                    s.n
+                ),
             );
         }
         let dist = horizontal_distance(s.position, t.position);
         if !within(dist, t.hover_radius_m) {
             push(
                 "C7",
-                format!("slot {} target {name}: {dist:.3} m from the target > hover radius {} m", s.n, t.hover_radius_m),
+                format!(
+                    "slot {} target {name}: {dist:.3} m from the target > hover radius {} m",
+                    s.n, t.hover_radius_m
+                ),
             );
         }
         snr[e] += sensing_snr(
@@ -325,13 +420,25 @@ pub fn evaluate(plan: &Plan, sc: &Scenario) -> Result<Evaluation> {
     for (e, t) in sc.targets.iter().enumerate() {
         let th = sc.snr_threshold(e);
         if !within(th, snr[e]) {
-            let got = if snr[e] > 0.0 { format!("{:.4} dB", lin_to_db(snr[e])) } else { "none (never sensed)".into() };
-            push("C4", format!("target {}: SNR {got} < {} dB", t.name, t.snr_min_db));
+            let got = if snr[e] > 0.0 {
+                format!("{:.4} dB", lin_to_db(snr[e]))
+            } else {
+                "none (never sensed)".into()
+            };
+            push(
+                "C4",
+                format!("target {}: SNR {got} < {} dB", t.name, t.snr_min_db),
+            );
         }
         if sensing_slots[e].len() as i64 > t.max_sensing_slots {
             push(
                 "C6",
-                format!("target {}: {} sensing slots > max_sensing_slots {}", t.name, sensing_slots[e].len(), t.max_sensing_slots),
+                format!(
+                    "target {}: {} sensing slots > max_sensing_slots {}",
+                    t.name,
+                    sensing_slots[e].len(),
+                    t.max_sensing_slots
+                ),
             );
         }
     }
@@ -341,7 +448,10 @@ pub fn evaluate(plan: &Plan, sc: &Scenario) -> Result<Evaluation> {
         for &n in &ts.sensing_slots {
             if let Some(other) = claimed.insert(n, ts.name.clone()) {
                 if other != ts.name {
-                    push("C5", format!("slot {n} is listed as sensing both {other} and {}", ts.name));
+                    push(
+                        "C5",
+                        format!("slot {n} is listed as sensing both {other} and {}", ts.name),
+                    );
                 }
             }
         }
@@ -370,39 +480,96 @@ pub fn evaluate(plan: &Plan, sc: &Scenario) -> Result<Evaluation> {
 }
 
 /// Compares the plan's stated figures with the recomputed ones (1e-6 relative).
-fn compare_figures(plan: &Plan, sc: &Scenario, f: &Figures, violations: &[Violation]) -> Vec<String> {
+fn compare_figures(
+    plan: &Plan,
+    sc: &Scenario,
+    f: &Figures,
+    violations: &[Violation],
+) -> Vec<String> {
     let mut out = Vec::new();
     fn cmp_into(out: &mut Vec<String>, what: String, stated: f64, actual: f64) {
-        if !(stated - actual).abs().le(&(REL_TOL * actual.abs().max(1e-12))) {
+        if !(stated - actual)
+            .abs()
+            .le(&(REL_TOL * actual.abs().max(1e-12)))
+        {
             out.push(format!("{what}: stated {stated}, recomputed {actual}"));
         }
     }
-    cmp_into(&mut out, "average_power_w".into(), plan.average_power_w, f.average_power_w);
-    cmp_into(&mut out, "propulsion_power_w".into(), plan.propulsion_power_w, f.propulsion_power_w);
-    cmp_into(&mut out, "transmit_power_w".into(), plan.transmit_power_w, f.transmit_power_w);
+    cmp_into(
+        &mut out,
+        "average_power_w".into(),
+        plan.average_power_w,
+        f.average_power_w,
+    );
+    cmp_into(
+        &mut out,
+        "propulsion_power_w".into(),
+        plan.propulsion_power_w,
+        f.propulsion_power_w,
+    );
+    cmp_into(
+        &mut out,
+        "transmit_power_w".into(),
+        plan.transmit_power_w,
+        f.transmit_power_w,
+    );
     cmp_into(&mut out, "energy_j".into(), plan.energy_j, f.energy_j);
     for (i, s) in plan.slots.iter().enumerate() {
-        cmp_into(&mut out, format!("slot {} transmit_power_w", s.n), s.transmit_power_w, f.slot_transmit_w[i]);
-        cmp_into(&mut out, format!("slot {} propulsion_power_w", s.n), s.propulsion_power_w, f.slot_propulsion_w[i]);
+        cmp_into(
+            &mut out,
+            format!("slot {} transmit_power_w", s.n),
+            s.transmit_power_w,
+            f.slot_transmit_w[i],
+        );
+        cmp_into(
+            &mut out,
+            format!("slot {} propulsion_power_w", s.n),
+            s.propulsion_power_w,
+            f.slot_propulsion_w[i],
+        );
     }
     if plan.users.len() != sc.k() {
-        out.push(format!("users: {} listed, the scenario has {}", plan.users.len(), sc.k()));
+        out.push(format!(
+            "users: {} listed, the scenario has {}",
+            plan.users.len(),
+            sc.k()
+        ));
     } else {
         for (i, u) in plan.users.iter().enumerate() {
             if u.name != sc.users[i].name {
-                out.push(format!("users[{i}] is \"{}\", expected \"{}\"", u.name, sc.users[i].name));
+                out.push(format!(
+                    "users[{i}] is \"{}\", expected \"{}\"",
+                    u.name, sc.users[i].name
+                ));
             }
-            cmp_into(&mut out, format!("user {} rate_bps_hz", u.name), u.rate_bps_hz, f.rates_bps_hz[i]);
+            cmp_into(
+                &mut out,
+                format!("user {} rate_bps_hz", u.name),
+                u.rate_bps_hz,
+                f.rates_bps_hz[i],
+            );
         }
     }
     if plan.targets.len() != sc.e() {
-        out.push(format!("targets: {} listed, the scenario has {}", plan.targets.len(), sc.e()));
+        out.push(format!(
+            "targets: {} listed, the scenario has {}",
+            plan.targets.len(),
+            sc.e()
+        ));
     } else {
         for (i, t) in plan.targets.iter().enumerate() {
             if t.name != sc.targets[i].name {
-                out.push(format!("targets[{i}] is \"{}\", expected \"{}\"", t.name, sc.targets[i].name));
+                out.push(format!(
+                    "targets[{i}] is \"{}\", expected \"{}\"",
+                    t.name, sc.targets[i].name
+                ));
             }
-            cmp_into(&mut out, format!("target {} snr_db", t.name), t.snr_db, f.snr_db(i));
+            cmp_into(
+                &mut out,
+                format!("target {} snr_db", t.name),
+                t.snr_db,
+                f.snr_db(i),
+            );
             if t.sensing_slots != f.sensing_slots[i] {
                 out.push(format!(
                     "target {} sensing_slots: stated {:?}, slots say {:?}",
@@ -413,7 +580,10 @@ fn compare_figures(plan: &Plan, sc: &Scenario, f: &Figures, violations: &[Violat
     }
     let feasible = violations.is_empty();
     if plan.feasible != feasible {
-        out.push(format!("feasible: stated {}, recomputed {feasible}", plan.feasible));
+        out.push(format!(
+            "feasible: stated {}, recomputed {feasible}",
+            plan.feasible
+        ));
     }
     if plan.violations.len() != violations.len() {
         out.push(format!(
@@ -423,7 +593,20 @@ fn compare_figures(plan: &Plan, sc: &Scenario, f: &Figures, violations: &[Violat
         ));
     }
     if plan.scenario != sc.mission.name {
-        out.push(format!("scenario: plan is for \"{}\", this is \"{}\"", plan.scenario, sc.mission.name));
+        out.push(format!(
+            "scenario: plan is for \"{}\", this is \"{}\"",
+            plan.scenario, sc.mission.name
+        ));
+    }
+    // The origin anchors every waypoint on Earth (mission export); 1e-9
+    // relative is a few mm, and survives a JSON round trip.
+    let (po, so) = (&plan.origin, &sc.origin);
+    let same = |a: f64, b: f64| (a - b).abs() <= 1e-9 * b.abs().max(1.0);
+    if !(same(po.lat_deg, so.lat_deg) && same(po.lon_deg, so.lon_deg) && same(po.alt_amsl_m, so.alt_amsl_m)) {
+        out.push(format!(
+            "origin: plan {:?}, scenario {:?}",
+            plan.origin, sc.origin
+        ));
     }
     out
 }
@@ -446,7 +629,12 @@ pub struct Decision {
 
 impl Decision {
     /// The positions implied by the start and the velocities (C8).
-    pub fn from_velocities(sc: &Scenario, velocities: Vec<[f64; 2]>, sensing: Vec<Option<usize>>, beams: Vec<Vec<CVec>>) -> Decision {
+    pub fn from_velocities(
+        sc: &Scenario,
+        velocities: Vec<[f64; 2]>,
+        sensing: Vec<Option<usize>>,
+        beams: Vec<Vec<CVec>>,
+    ) -> Decision {
         let dt = sc.dt();
         let mut q = sc.mission.start;
         let mut positions = Vec::with_capacity(velocities.len());
@@ -506,7 +694,7 @@ pub fn finish_plan(sc: &Scenario, scheme: &str, d: &Decision) -> Result<(Plan, E
         slots,
         report: None,
     };
-    let ev = evaluate(&plan, sc)?;
+    let mut ev = evaluate(&plan, sc)?;
     let f = &ev.figures;
     plan.average_power_w = f.average_power_w;
     plan.propulsion_power_w = f.propulsion_power_w;
@@ -537,5 +725,7 @@ pub fn finish_plan(sc: &Scenario, scheme: &str, d: &Decision) -> Result<(Plan, E
             sensing_slots: f.sensing_slots[e].clone(),
         })
         .collect();
+    // Measured against the plan as returned, not its blank draft.
+    ev.mismatches = compare_figures(&plan, sc, &ev.figures, &ev.violations);
     Ok((plan, ev))
 }

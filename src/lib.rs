@@ -5,11 +5,11 @@
 //! Data flows one way: [`scenario`] → [`model`] → [`optimize`] → [`plan`] →
 //! [`mission`] → [`link`]. A module uses what is upstream of it, never downstream.
 
-pub mod link;
-pub mod mission;
 pub mod cli;
 pub mod error;
 pub mod evaluate;
+pub mod link;
+pub mod mission;
 pub mod model;
 pub mod optimize;
 pub mod plan;

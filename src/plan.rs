@@ -149,7 +149,8 @@ impl Plan {
 
     /// Writes the plan as pretty JSON, atomically (temporary file + rename).
     pub fn write(&self, path: &Path) -> Result<()> {
-        let text = serde_json::to_string_pretty(self).map_err(|e| Error::Internal(e.to_string()))?;
+        let text =
+            serde_json::to_string_pretty(self).map_err(|e| Error::Internal(e.to_string()))?;
         crate::util::write_atomic(path, text.as_bytes())
     }
 }

@@ -230,17 +230,19 @@ impl Scenario {
             let line_col = e.span().map(|s| line_col(text, s.start));
             ScenarioError {
                 file: file.to_path_buf(),
-                key: None,
+                key: e.span().and_then(|s| key_at(text, s.start)),
                 line_col,
                 message: e.message().trim().to_string(),
             }
         })?;
-        scenario.validate().map_err(|(key, message)| ScenarioError {
-            file: file.to_path_buf(),
-            key: Some(key),
-            line_col: None,
-            message,
-        })?;
+        scenario
+            .validate()
+            .map_err(|(key, message)| ScenarioError {
+                file: file.to_path_buf(),
+                key: Some(key),
+                line_col: None,
+                message,
+            })?;
         Ok(scenario)
     }
 
@@ -266,30 +268,51 @@ impl Scenario {
             ));
         }
         if n.round() > 100_000.0 {
-            return Err(("mission.slot_s".into(), format!("N = {n} slots is more than 100000")));
+            return Err((
+                "mission.slot_s".into(),
+                format!("N = {n} slots is more than 100000"),
+            ));
         }
         let o = &self.origin;
         if !(o.lat_deg.is_finite() && (-90.0..=90.0).contains(&o.lat_deg)) {
-            return Err(("origin.lat_deg".into(), format!("{} is not a latitude in [-90, 90]", o.lat_deg)));
+            return Err((
+                "origin.lat_deg".into(),
+                format!("{} is not a latitude in [-90, 90]", o.lat_deg),
+            ));
         }
         if !(o.lon_deg.is_finite() && (-180.0..=180.0).contains(&o.lon_deg)) {
-            return Err(("origin.lon_deg".into(), format!("{} is not a longitude in [-180, 180]", o.lon_deg)));
+            return Err((
+                "origin.lon_deg".into(),
+                format!("{} is not a longitude in [-180, 180]", o.lon_deg),
+            ));
         }
         finite("origin.alt_amsl_m", o.alt_amsl_m)?;
         let u = &self.uav;
         positive("uav.v_max_mps", u.v_max_mps)?;
         positive("uav.a_max_mps2", u.a_max_mps2)?;
         if u.antennas < 1 || u.antennas > 64 {
-            return Err(("uav.antennas".into(), format!("{} must be between 1 and 64", u.antennas)));
+            return Err((
+                "uav.antennas".into(),
+                format!("{} must be between 1 and 64", u.antennas),
+            ));
         }
-        positive("uav.antenna_spacing_wavelengths", u.antenna_spacing_wavelengths)?;
+        positive(
+            "uav.antenna_spacing_wavelengths",
+            u.antenna_spacing_wavelengths,
+        )?;
         finite("uav.p_max_dbm", u.p_max_dbm)?;
         let r = &u.rotor;
         positive("uav.rotor.blade_profile_power_w", r.blade_profile_power_w)?;
         positive("uav.rotor.induced_power_w", r.induced_power_w)?;
-        positive("uav.rotor.blade_angular_velocity_rps", r.blade_angular_velocity_rps)?;
+        positive(
+            "uav.rotor.blade_angular_velocity_rps",
+            r.blade_angular_velocity_rps,
+        )?;
         positive("uav.rotor.rotor_radius_m", r.rotor_radius_m)?;
-        positive("uav.rotor.mean_induced_velocity_mps", r.mean_induced_velocity_mps)?;
+        positive(
+            "uav.rotor.mean_induced_velocity_mps",
+            r.mean_induced_velocity_mps,
+        )?;
         non_negative("uav.rotor.fuselage_drag_ratio", r.fuselage_drag_ratio)?;
         positive("uav.rotor.air_density_kgpm3", r.air_density_kgpm3)?;
         positive("uav.rotor.rotor_solidity", r.rotor_solidity)?;
@@ -310,7 +333,10 @@ impl Scenario {
             ));
         }
         if self.users.is_empty() {
-            return Err(("users".into(), "at least one [[users]] entry is required (K >= 1)".into()));
+            return Err((
+                "users".into(),
+                "at least one [[users]] entry is required (K >= 1)".into(),
+            ));
         }
         let mut names = std::collections::HashSet::new();
         for (i, us) in self.users.iter().enumerate() {
@@ -319,7 +345,10 @@ impl Scenario {
                 return Err((format!("{p}.name"), "must not be empty".into()));
             }
             if !names.insert(us.name.clone()) {
-                return Err((format!("{p}.name"), format!("duplicate name \"{}\"", us.name)));
+                return Err((
+                    format!("{p}.name"),
+                    format!("duplicate name \"{}\"", us.name),
+                ));
             }
             point(&format!("{p}.position"), us.position)?;
             non_negative(&format!("{p}.min_rate_bps_hz"), us.min_rate_bps_hz)?;
@@ -331,18 +360,27 @@ impl Scenario {
                 return Err((format!("{p}.name"), "must not be empty".into()));
             }
             if !tnames.insert(t.name.clone()) {
-                return Err((format!("{p}.name"), format!("duplicate name \"{}\"", t.name)));
+                return Err((
+                    format!("{p}.name"),
+                    format!("duplicate name \"{}\"", t.name),
+                ));
             }
             point(&format!("{p}.position"), t.position)?;
             positive(&format!("{p}.rcs_m2"), t.rcs_m2)?;
             finite(&format!("{p}.snr_min_db"), t.snr_min_db)?;
             if t.max_sensing_slots < 1 {
-                return Err((format!("{p}.max_sensing_slots"), format!("{} must be >= 1", t.max_sensing_slots)));
+                return Err((
+                    format!("{p}.max_sensing_slots"),
+                    format!("{} must be >= 1", t.max_sensing_slots),
+                ));
             }
             positive(&format!("{p}.hover_radius_m"), t.hover_radius_m)?;
         }
         if self.solver.max_iterations < 1 {
-            return Err(("solver.max_iterations".into(), format!("{} must be >= 1", self.solver.max_iterations)));
+            return Err((
+                "solver.max_iterations".into(),
+                format!("{} must be >= 1", self.solver.max_iterations),
+            ));
         }
         positive("solver.tolerance", self.solver.tolerance)?;
         Ok(())
@@ -406,8 +444,61 @@ fn line_col(text: &str, offset: usize) -> (usize, usize) {
     let offset = offset.min(text.len());
     let before = &text[..offset];
     let line = before.matches('\n').count() + 1;
-    let col = before.rsplit('\n').next().map(|l| l.chars().count()).unwrap_or(0) + 1;
+    let col = before
+        .rsplit('\n')
+        .next()
+        .map(|l| l.chars().count())
+        .unwrap_or(0)
+        + 1;
     (line, col)
+}
+
+/// The dotted key (`uav.v_max_mps`, `targets[1].rcs_m2`) of the `key = value`
+/// line that holds byte `offset`, found from the text: toml's short message
+/// of a type error ("invalid type: string, expected f64") does not name it.
+/// `None` when that line is not a plain `key = value` line.
+fn key_at(text: &str, offset: usize) -> Option<String> {
+    let before = text.get(..offset.min(text.len()))?;
+    let line_start = before.rfind('\n').map_or(0, |i| i + 1);
+    let line = text[line_start..].split('\n').next().unwrap_or("");
+    let bare = |k: &str| {
+        !k.is_empty()
+            && k.chars()
+                .all(|c| c.is_ascii_alphanumeric() || "_-.".contains(c))
+    };
+    let key = line.split_once('=')?.0.trim();
+    if !bare(key) {
+        return None;
+    }
+    // The table of the line: the last header above it; `[[x]]` counts entries.
+    let mut table = String::new();
+    let mut entries = std::collections::HashMap::<String, usize>::new();
+    for l in text[..line_start].lines().map(str::trim) {
+        if let Some(name) = l
+            .strip_prefix("[[")
+            .and_then(|r| r.split_once("]]"))
+            .map(|(n, _)| n.trim())
+        {
+            if bare(name) {
+                let i = entries.entry(name.to_string()).or_insert(0);
+                table = format!("{name}[{i}]");
+                *i += 1;
+            }
+        } else if let Some(name) = l
+            .strip_prefix('[')
+            .and_then(|r| r.split_once(']'))
+            .map(|(n, _)| n.trim())
+        {
+            if bare(name) {
+                table = name.to_string();
+            }
+        }
+    }
+    if table.is_empty() {
+        Some(key.to_string())
+    } else {
+        Some(format!("{table}.{key}"))
+    }
 }
 
 fn finite(key: &str, v: f64) -> Result<(), (String, String)> {
@@ -440,6 +531,9 @@ fn point(key: &str, p: [f64; 2]) -> Result<(), (String, String)> {
     if p.iter().all(|x| x.is_finite() && x.abs() <= 1e6) {
         Ok(())
     } else {
-        Err((key.into(), format!("{p:?} is not a finite position within 1000 km of the origin")))
+        Err((
+            key.into(),
+            format!("{p:?} is not a finite position within 1000 km of the origin"),
+        ))
     }
 }

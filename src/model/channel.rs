@@ -33,7 +33,14 @@ pub fn steering_vector(q: [f64; 2], d: [f64; 2], altitude: f64, m: usize, spacin
 
 /// h_k = β₀ a(q, d_k) / √(‖q − d_k‖² + H²), the free-space LoS channel as the
 /// paper prints it (so |h_kᴴ w|² scales with β₀²/dist²).
-pub fn user_channel(q: [f64; 2], d_k: [f64; 2], altitude: f64, m: usize, spacing: f64, beta0: f64) -> CVec {
+pub fn user_channel(
+    q: [f64; 2],
+    d_k: [f64; 2],
+    altitude: f64,
+    m: usize,
+    spacing: f64,
+    beta0: f64,
+) -> CVec {
     let r = horizontal_distance(q, d_k);
     let dist = (r * r + altitude * altitude).sqrt();
     steering_vector(q, d_k, altitude, m, spacing) * Complex64::new(beta0 / dist, 0.0)
@@ -46,7 +53,13 @@ pub fn gain(h: &CVec, w: &CVec) -> f64 {
 
 /// γ_k = |h_kᴴ w_k|² / (Σ_{i≠k} |h_kᴴ w_i|² + |h_kᴴ w_s|² + σ_k²), eq. (sinr); a
 /// dedicated sensing beam w_s (baseline 2) is interference at every user.
-pub fn sinr(h_k: &CVec, beams: &[CVec], k: usize, sensing_beam: Option<&CVec>, noise_w: f64) -> f64 {
+pub fn sinr(
+    h_k: &CVec,
+    beams: &[CVec],
+    k: usize,
+    sensing_beam: Option<&CVec>,
+    noise_w: f64,
+) -> f64 {
     let signal = gain(h_k, &beams[k]);
     let interference: f64 = beams
         .iter()
@@ -73,7 +86,10 @@ mod tests {
         let a = steering_vector_cos(1.0, 6, 0.5);
         for (i, v) in a.iter().enumerate() {
             let want = if i % 2 == 0 { 1.0 } else { -1.0 };
-            assert!((v.re - want).abs() < 1e-12 && v.im.abs() < 1e-12, "a[{i}] = {v}");
+            assert!(
+                (v.re - want).abs() < 1e-12 && v.im.abs() < 1e-12,
+                "a[{i}] = {v}"
+            );
         }
     }
 

@@ -37,5 +37,9 @@ pub fn covariance(beams: &[CVec], sensing_beam: Option<&CVec>) -> CMat {
 
 /// Σ_k ‖w_k‖² (+ ‖sensing beam‖²): the slot's transmit power (C1).
 pub fn transmit_power(beams: &[CVec], sensing_beam: Option<&CVec>) -> f64 {
-    beams.iter().chain(sensing_beam).map(|w| w.norm_squared()).sum()
+    beams
+        .iter()
+        .chain(sensing_beam)
+        .map(|w| w.norm_squared())
+        .sum()
 }

@@ -9,7 +9,14 @@ use super::{horizontal_distance, CMat};
 /// The constant c_e(q) of one sensing slot, so that the slot's SNR is
 /// c_e · aᴴ R a with R = Σ_k w_k w_kᴴ:
 /// c_e = ϑ_e β₀² / (16 π Ψ⁴ σ_e²), Ψ = √(‖q − d_e‖² + H²) (eq. (1), Γ_e).
-pub fn snr_scale(q: [f64; 2], d_e: [f64; 2], altitude: f64, rcs: f64, beta0: f64, noise_w: f64) -> f64 {
+pub fn snr_scale(
+    q: [f64; 2],
+    d_e: [f64; 2],
+    altitude: f64,
+    rcs: f64,
+    beta0: f64,
+    noise_w: f64,
+) -> f64 {
     let r = horizontal_distance(q, d_e);
     let psi2 = r * r + altitude * altitude;
     rcs * beta0 * beta0 / (16.0 * std::f64::consts::PI * psi2 * psi2 * noise_w)
@@ -68,7 +75,17 @@ mod tests {
         // SNR = 1·1e-6·6 / (16π·40⁴·1e-14) = 6e-6 / (16π·2.56e6·1e-14)
         //     = 6e-6 / 1.28680e-6 = 4.66274 (6.686 dB).
         let r = desired_covariance(6, 0.5, 1.0);
-        let snr = sensing_snr([150.0, 150.0], [150.0, 150.0], 40.0, 6, 0.5, 1.0, 1e-3, 1e-14, &r);
+        let snr = sensing_snr(
+            [150.0, 150.0],
+            [150.0, 150.0],
+            40.0,
+            6,
+            0.5,
+            1.0,
+            1e-3,
+            1e-14,
+            &r,
+        );
         let want = 6e-6 / (16.0 * std::f64::consts::PI * 2.56e6 * 1e-14);
         assert!((snr - want).abs() < 1e-9, "{snr} vs {want}");
         assert!((snr - 4.66274).abs() < 1e-4);

@@ -111,7 +111,10 @@ pub fn shortest_order(start: [f64; 2], end: [f64; 2], points: &[[f64; 2]]) -> Ve
     for _ in 0..n {
         let j = (0..n)
             .filter(|&j| !used[j])
-            .min_by(|&a, &b| horizontal_distance(prev, points[a]).total_cmp(&horizontal_distance(prev, points[b])))
+            .min_by(|&a, &b| {
+                horizontal_distance(prev, points[a])
+                    .total_cmp(&horizontal_distance(prev, points[b]))
+            })
             .expect("unvisited point");
         used[j] = true;
         order.push(j);
@@ -141,8 +144,17 @@ pub fn hover_slots(sc: &Scenario, e: usize) -> Result<(usize, f64)> {
     let t = &sc.targets[e];
     let m = sc.m() as f64;
     // aᴴ R_d a at nadir = (P_d/M)·M² = P_d·M.
-    let per_slot = snr_scale(t.position, t.position, sc.altitude(), t.rcs_m2, sc.beta0(), sc.sensing_noise_w()) * sc.p_d_w() * m;
-    let c_max = (1.0 + sc.sensing.beampattern_tolerance * (1.0 - 1e-6)).min(sc.p_max_w() / sc.p_d_w());
+    let per_slot = snr_scale(
+        t.position,
+        t.position,
+        sc.altitude(),
+        t.rcs_m2,
+        sc.beta0(),
+        sc.sensing_noise_w(),
+    ) * sc.p_d_w()
+        * m;
+    let c_max =
+        (1.0 + sc.sensing.beampattern_tolerance * (1.0 - 1e-6)).min(sc.p_max_w() / sc.p_d_w());
     let th = sc.snr_threshold(e);
     let slots = (th / (per_slot * c_max)).ceil().max(1.0);
     if slots > t.max_sensing_slots as f64 {
@@ -157,7 +169,9 @@ pub fn hover_slots(sc: &Scenario, e: usize) -> Result<(usize, f64)> {
         )));
     }
     let slots = slots as usize;
-    let c = (th / (per_slot * slots as f64) * (1.0 + 1e-7)).max(1.0).min(c_max);
+    let c = (th / (per_slot * slots as f64) * (1.0 + 1e-7))
+        .max(1.0)
+        .min(c_max);
     Ok((slots, c))
 }
 
@@ -197,7 +211,15 @@ fn reach(m: usize, bs: Boundary, be: Boundary, a: f64, v_max: f64) -> Option<(f6
 }
 
 /// Speeds for one straight leg of length `len` in exactly `m` slots.
-fn leg_speeds(len: f64, m: usize, dt: f64, bs: Boundary, be: Boundary, a: f64, v_max: f64) -> Option<Vec<f64>> {
+fn leg_speeds(
+    len: f64,
+    m: usize,
+    dt: f64,
+    bs: Boundary,
+    be: Boundary,
+    a: f64,
+    v_max: f64,
+) -> Option<Vec<f64>> {
     if m == 0 {
         return (len <= 1e-9).then(Vec::new);
     }
@@ -235,7 +257,15 @@ fn leg_speeds(len: f64, m: usize, dt: f64, bs: Boundary, be: Boundary, a: f64, v
 }
 
 /// Smallest slot count that can fly `len` at cruise speed ≤ `v`.
-fn min_slots(len: f64, dt: f64, v: f64, bs: Boundary, be: Boundary, a: f64, v_max: f64) -> Option<usize> {
+fn min_slots(
+    len: f64,
+    dt: f64,
+    v: f64,
+    bs: Boundary,
+    be: Boundary,
+    a: f64,
+    v_max: f64,
+) -> Option<usize> {
     if len <= 1e-9 {
         return Some(0);
     }
@@ -307,7 +337,10 @@ pub fn heuristic_trajectory(sc: &Scenario, via: Via) -> Result<Trajectory> {
     let budget = n_total - hover_total;
 
     let legs: Vec<(usize, usize)> = (0..nodes.len() - 1).map(|i| (i, i + 1)).collect();
-    let lens: Vec<f64> = legs.iter().map(|&(i, j)| horizontal_distance(nodes[i].p, nodes[j].p)).collect();
+    let lens: Vec<f64> = legs
+        .iter()
+        .map(|&(i, j)| horizontal_distance(nodes[i].p, nodes[j].p))
+        .collect();
     // Corner speed limit c_geom at node i (2c sin(φ/2) ≤ a).
     let corner_limit = |i: usize| -> f64 {
         let d1 = unit(nodes[i - 1].p, nodes[i].p);
@@ -336,7 +369,8 @@ pub fn heuristic_trajectory(sc: &Scenario, via: Via) -> Result<Trajectory> {
     };
 
     let (v_star, _) = min_power_speed(&sc.uav.rotor, v_max);
-    let fastest = slots_for(v_max).ok_or_else(|| Error::Internal("no speed profile at v_max".into()))?;
+    let fastest =
+        slots_for(v_max).ok_or_else(|| Error::Internal("no speed profile at v_max".into()))?;
     if fastest.iter().sum::<usize>() > budget {
         // Name the first target that cannot be reached in time.
         let mut used = 0usize;
@@ -401,7 +435,13 @@ pub fn heuristic_trajectory(sc: &Scenario, via: Via) -> Result<Trajectory> {
     }
 
     // Per-leg speeds; corners at the slower adjacent leg's mean speed.
-    let mean = |li: usize| if m[li] == 0 { cruise } else { lens[li] / (m[li] as f64 * dt) };
+    let mean = |li: usize| {
+        if m[li] == 0 {
+            cruise
+        } else {
+            lens[li] / (m[li] as f64 * dt)
+        }
+    };
     let mut corner_speed: Vec<f64> = (0..nodes.len())
         .map(|i| {
             if i == 0 || i == nodes.len() - 1 {
@@ -413,19 +453,50 @@ pub fn heuristic_trajectory(sc: &Scenario, via: Via) -> Result<Trajectory> {
         .collect();
     let mut speeds: Vec<Vec<f64>> = Vec::with_capacity(legs.len());
     for (li, &(i, j)) in legs.iter().enumerate() {
-        let mut got = leg_speeds(lens[li], m[li], dt, boundary(i, corner_speed[i]), boundary(j, corner_speed[j]), a, v_max);
+        let mut got = leg_speeds(
+            lens[li],
+            m[li],
+            dt,
+            boundary(i, corner_speed[i]),
+            boundary(j, corner_speed[j]),
+            a,
+            v_max,
+        );
         if got.is_none() {
             // Slow both corners to a/2: any turn is then within a_max.
             corner_speed[i] = corner_speed[i].min(0.5 * a);
             corner_speed[j] = corner_speed[j].min(0.5 * a);
             if li > 0 {
                 let (pi, pj) = legs[li - 1];
-                speeds[li - 1] = leg_speeds(lens[li - 1], m[li - 1], dt, boundary(pi, corner_speed[pi]), boundary(pj, corner_speed[pj]), a, v_max)
-                    .ok_or_else(|| Error::Internal(format!("leg {li} has no speed profile")))?;
+                speeds[li - 1] = leg_speeds(
+                    lens[li - 1],
+                    m[li - 1],
+                    dt,
+                    boundary(pi, corner_speed[pi]),
+                    boundary(pj, corner_speed[pj]),
+                    a,
+                    v_max,
+                )
+                .ok_or_else(|| Error::Internal(format!("leg {li} has no speed profile")))?;
             }
-            got = leg_speeds(lens[li], m[li], dt, boundary(i, corner_speed[i]), boundary(j, corner_speed[j]), a, v_max);
+            got = leg_speeds(
+                lens[li],
+                m[li],
+                dt,
+                boundary(i, corner_speed[i]),
+                boundary(j, corner_speed[j]),
+                a,
+                v_max,
+            );
         }
-        speeds.push(got.ok_or_else(|| Error::Internal(format!("leg {} ({} m in {} slots) has no speed profile", li + 1, lens[li], m[li])))?);
+        speeds.push(got.ok_or_else(|| {
+            Error::Internal(format!(
+                "leg {} ({} m in {} slots) has no speed profile",
+                li + 1,
+                lens[li],
+                m[li]
+            ))
+        })?);
     }
 
     // Assemble slots: leg, then hover at its end node if it is a target.
@@ -445,7 +516,10 @@ pub fn heuristic_trajectory(sc: &Scenario, via: Via) -> Result<Trajectory> {
         }
     }
     if velocities.len() != n_total {
-        return Err(Error::Internal(format!("heuristic made {} slots, N = {n_total}", velocities.len())));
+        return Err(Error::Internal(format!(
+            "heuristic made {} slots, N = {n_total}",
+            velocities.len()
+        )));
     }
     // Positions from the legs' nodes (exact at every node, no drift).
     let mut positions = Vec::with_capacity(n_total);
@@ -476,9 +550,16 @@ pub fn heuristic_trajectory(sc: &Scenario, via: Via) -> Result<Trajectory> {
     let _ = (q, slot);
     // Velocities consistent with the exact node positions (C8 holds exactly).
     for n in 0..n_total {
-        let next = if n + 1 < n_total { positions[n + 1] } else { sc.mission.end };
+        let next = if n + 1 < n_total {
+            positions[n + 1]
+        } else {
+            sc.mission.end
+        };
         if sensing[n].is_none() {
-            velocities[n] = [(next[0] - positions[n][0]) / dt, (next[1] - positions[n][1]) / dt];
+            velocities[n] = [
+                (next[0] - positions[n][0]) / dt,
+                (next[1] - positions[n][1]) / dt,
+            ];
         }
     }
     Ok(Trajectory {
@@ -520,7 +601,12 @@ pub fn heuristic_beams(sc: &Scenario, traj: &Trajectory) -> Result<Vec<Vec<CVec>
         if let Some(e) = traj.sensing[i] {
             let amp = (scales[e] * sc.p_d_w() / m as f64).sqrt();
             let best = (0..k)
-                .max_by(|&x, &y| chans[i][x].dotc(&a0).norm_sqr().total_cmp(&chans[i][y].dotc(&a0).norm_sqr()))
+                .max_by(|&x, &y| {
+                    chans[i][x]
+                        .dotc(&a0)
+                        .norm_sqr()
+                        .total_cmp(&chans[i][y].dotc(&a0).norm_sqr())
+                })
                 .expect("K >= 1");
             let mut b = vec![zero.clone(); k];
             b[best] = &a0 * Complex64::new(amp, 0.0);
@@ -529,20 +615,33 @@ pub fn heuristic_beams(sc: &Scenario, traj: &Trajectory) -> Result<Vec<Vec<CVec>
     }
     let dirs: Vec<Vec<CVec>> = chans
         .iter()
-        .map(|hs| hs.iter().map(|h| h / Complex64::new(h.norm(), 0.0)).collect())
+        .map(|hs| {
+            hs.iter()
+                .map(|h| h / Complex64::new(h.norm(), 0.0))
+                .collect()
+        })
         .collect();
     let build = |p: &[f64]| -> Vec<Vec<CVec>> {
         (0..n)
             .map(|i| match &fixed[i] {
                 Some(b) => b.clone(),
-                None => (0..k).map(|kk| &dirs[i][kk] * Complex64::new(p[kk].sqrt(), 0.0)).collect(),
+                None => (0..k)
+                    .map(|kk| &dirs[i][kk] * Complex64::new(p[kk].sqrt(), 0.0))
+                    .collect(),
             })
             .collect()
     };
     let avg_rate = |beams: &[Vec<CVec>], kk: usize| -> f64 {
-        (0..n).map(|i| rate(sinr(&chans[i][kk], &beams[i], kk, None, noise))).sum::<f64>() / n as f64
+        (0..n)
+            .map(|i| rate(sinr(&chans[i][kk], &beams[i], kk, None, noise)))
+            .sum::<f64>()
+            / n as f64
     };
-    let target: Vec<f64> = sc.users.iter().map(|u| u.min_rate_bps_hz * 1.01 + 1e-6).collect();
+    let target: Vec<f64> = sc
+        .users
+        .iter()
+        .map(|u| u.min_rate_bps_hz * 1.01 + 1e-6)
+        .collect();
     let mut p = vec![0.0; k];
     let mut met = false;
     for _round in 0..200 {
@@ -568,7 +667,11 @@ pub fn heuristic_beams(sc: &Scenario, traj: &Trajectory) -> Result<Vec<Vec<CVec>
         }
         let beams = build(&p);
         met = (0..k).all(|kk| avg_rate(&beams, kk) >= sc.users[kk].min_rate_bps_hz * (1.0 + 1e-4));
-        let change = p.iter().zip(&before).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+        let change = p
+            .iter()
+            .zip(&before)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
         if met && change <= 1e-12 + 1e-9 * p.iter().cloned().fold(0.0, f64::max) {
             break;
         }
@@ -576,7 +679,10 @@ pub fn heuristic_beams(sc: &Scenario, traj: &Trajectory) -> Result<Vec<Vec<CVec>
     if !met || p.iter().sum::<f64>() > p_max {
         let beams = build(&p);
         let worst = (0..k)
-            .min_by(|&x, &y| (avg_rate(&beams, x) - sc.users[x].min_rate_bps_hz).total_cmp(&(avg_rate(&beams, y) - sc.users[y].min_rate_bps_hz)))
+            .min_by(|&x, &y| {
+                (avg_rate(&beams, x) - sc.users[x].min_rate_bps_hz)
+                    .total_cmp(&(avg_rate(&beams, y) - sc.users[y].min_rate_bps_hz))
+            })
             .expect("K >= 1");
         return Err(Error::Infeasible(format!(
             "user {}: maximum-ratio beams within P_max = {} W reach only {:.3} of {} bps/Hz on the heuristic trajectory",
@@ -610,14 +716,27 @@ mod tests {
     #[test]
     fn shortest_order_exhaustive_beats_greedy() {
         // start (0,0), end (10,0); points at x = 8, 2, 5 on the axis: best order 2, 5, 8.
-        let o = shortest_order([0.0, 0.0], [10.0, 0.0], &[[8.0, 0.0], [2.0, 0.0], [5.0, 0.0]]);
+        let o = shortest_order(
+            [0.0, 0.0],
+            [10.0, 0.0],
+            &[[8.0, 0.0], [2.0, 0.0], [5.0, 0.0]],
+        );
         assert_eq!(o, vec![1, 2, 0]);
     }
 
     #[test]
     fn leg_profile_from_rest_to_rest_hits_length() {
         // 100 m in 12 slots, δt = 1, a = 5 m/s per slot, v_max 15.
-        let u = leg_speeds(100.0, 12, 1.0, Boundary::AtMost(5.0), Boundary::AtMost(5.0), 5.0, 15.0).unwrap();
+        let u = leg_speeds(
+            100.0,
+            12,
+            1.0,
+            Boundary::AtMost(5.0),
+            Boundary::AtMost(5.0),
+            5.0,
+            15.0,
+        )
+        .unwrap();
         assert!((u.iter().sum::<f64>() - 100.0).abs() < 1e-9);
         assert!(u[0] <= 5.0 + 1e-12 && u[11] <= 5.0 + 1e-12);
         for w in u.windows(2) {

@@ -1,0 +1,15 @@
+#!/usr/bin/env bash
+# Installs the system packages the build needs when they are missing:
+# Debian's OpenBLAS (Clarabel's SDP support links it through blas-src/lapack-src).
+set -euo pipefail
+need=()
+for pkg in libopenblas-dev pkg-config; do
+  dpkg -s "$pkg" >/dev/null 2>&1 || need+=("$pkg")
+done
+if [ ${#need[@]} -gt 0 ]; then
+  echo "installing ${need[*]} ..." >&2
+  SUDO=""
+  [ "$(id -u)" -eq 0 ] || SUDO="sudo"
+  $SUDO apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq "${need[@]}" >/dev/null
+fi

@@ -1,0 +1,596 @@
+//! Conic-problem assembly for Clarabel, in the solver's own form
+//! `min ½xᵀPx + qᵀx  s.t.  s = b − Ax ∈ K`.
+//!
+//! Every constraint block is built by a small function that returns a
+//! [`Block`]: the cone and, for each of its rows, the slack `s` as an affine
+//! expression of the variables. [`ConicProblem::push`] turns a block into rows
+//! of A (−coefficients) and b (the constant), so the blocks can be unit-tested
+//! on their own and reused by P2 and P4.
+
+use clarabel::algebra::CscMatrix;
+use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
+
+use crate::error::{Error, Result};
+use crate::model::CMat;
+
+/// An affine expression Σ cᵢ xᵢ + constant.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Affine {
+    pub terms: Vec<(usize, f64)>,
+    pub constant: f64,
+}
+
+impl Affine {
+    /// The constant `c`.
+    pub fn constant(c: f64) -> Affine {
+        Affine {
+            terms: vec![],
+            constant: c,
+        }
+    }
+    /// The variable `x_i` times `c`.
+    pub fn var(i: usize, c: f64) -> Affine {
+        Affine {
+            terms: vec![(i, c)],
+            constant: 0.0,
+        }
+    }
+    /// self + c·other
+    pub fn add_scaled(mut self, other: &Affine, c: f64) -> Affine {
+        self.terms
+            .extend(other.terms.iter().map(|&(i, v)| (i, v * c)));
+        self.constant += c * other.constant;
+        self
+    }
+    /// self + c·x_i
+    pub fn plus_var(mut self, i: usize, c: f64) -> Affine {
+        self.terms.push((i, c));
+        self
+    }
+    /// self + c
+    pub fn plus_const(mut self, c: f64) -> Affine {
+        self.constant += c;
+        self
+    }
+    /// c·self
+    pub fn scale(mut self, c: f64) -> Affine {
+        for t in &mut self.terms {
+            t.1 *= c;
+        }
+        self.constant *= c;
+        self
+    }
+    /// Value at `x`.
+    pub fn eval(&self, x: &[f64]) -> f64 {
+        self.terms.iter().map(|&(i, c)| c * x[i]).sum::<f64>() + self.constant
+    }
+}
+
+/// A cone and its rows, each row's slack given as an affine expression.
+#[derive(Debug, Clone)]
+pub struct Block {
+    pub cone: SupportedConeT<f64>,
+    pub slacks: Vec<Affine>,
+}
+
+/// `e ≥ 0` for each expression (nonnegative orthant).
+pub fn nonneg_block(exprs: Vec<Affine>) -> Block {
+    Block {
+        cone: SupportedConeT::NonnegativeConeT(exprs.len()),
+        slacks: exprs,
+    }
+}
+
+/// `e = 0` for each expression.
+pub fn zero_block(exprs: Vec<Affine>) -> Block {
+    Block {
+        cone: SupportedConeT::ZeroConeT(exprs.len()),
+        slacks: exprs,
+    }
+}
+
+/// `‖(e₁, …, e_k)‖ ≤ t` (second-order cone).
+pub fn soc_block(t: Affine, rest: Vec<Affine>) -> Block {
+    let mut slacks = vec![t];
+    slacks.extend(rest);
+    Block {
+        cone: SupportedConeT::SecondOrderConeT(slacks.len()),
+        slacks,
+    }
+}
+
+/// `r ≤ ln(u)` as (r, 1, u) in Clarabel's exponential cone
+/// {(x, y, z): y·exp(x/y) ≤ z, y > 0}.
+pub fn log_block(r: Affine, u: Affine) -> Block {
+    Block {
+        cone: SupportedConeT::ExponentialConeT(),
+        slacks: vec![r, Affine::constant(1.0), u],
+    }
+}
+
+/// `x² ≤ 2·y` for affine x, y, as the rotated cone ‖(x, y/2 − 1)‖ ≤ y/2 + 1
+/// (from (y/2+1)² − (y/2−1)² = 2y).
+pub fn square_le_block(x: Affine, y: &Affine) -> Block {
+    let half = y.clone().scale(0.5);
+    soc_block(half.clone().plus_const(1.0), vec![x, half.plus_const(-1.0)])
+}
+
+/// A symmetric n×n matrix of affine entries is PSD. Clarabel's
+/// `PSDTriangleConeT(n)` takes the upper triangle column by column with the
+/// off-diagonal entries scaled by √2.
+pub fn psd_block(mat: &SymAffine) -> Block {
+    let n = mat.n;
+    let s2 = std::f64::consts::SQRT_2;
+    let mut slacks = Vec::with_capacity(n * (n + 1) / 2);
+    for j in 0..n {
+        for i in 0..=j {
+            let e = mat.get(i, j).clone();
+            slacks.push(if i == j { e } else { e.scale(s2) });
+        }
+    }
+    Block {
+        cone: SupportedConeT::PSDTriangleConeT(n),
+        slacks,
+    }
+}
+
+/// A symmetric matrix of affine expressions (upper triangle stored).
+#[derive(Debug, Clone)]
+pub struct SymAffine {
+    pub n: usize,
+    upper: Vec<Affine>,
+}
+
+impl SymAffine {
+    pub fn zeros(n: usize) -> SymAffine {
+        SymAffine {
+            n,
+            upper: vec![Affine::default(); n * (n + 1) / 2],
+        }
+    }
+    fn idx(i: usize, j: usize) -> usize {
+        let (i, j) = if i <= j { (i, j) } else { (j, i) };
+        j * (j + 1) / 2 + i
+    }
+    pub fn get(&self, i: usize, j: usize) -> &Affine {
+        &self.upper[Self::idx(i, j)]
+    }
+    pub fn get_mut(&mut self, i: usize, j: usize) -> &mut Affine {
+        &mut self.upper[Self::idx(i, j)]
+    }
+    /// self + c·other
+    pub fn add_scaled(mut self, other: &SymAffine, c: f64) -> SymAffine {
+        for (a, b) in self.upper.iter_mut().zip(&other.upper) {
+            *a = std::mem::take(a).add_scaled(b, c);
+        }
+        self
+    }
+    /// self + e·I (e affine).
+    pub fn add_identity(mut self, e: &Affine) -> SymAffine {
+        for i in 0..self.n {
+            let slot = self.get_mut(i, i);
+            *slot = std::mem::take(slot).add_scaled(e, 1.0);
+        }
+        self
+    }
+}
+
+/// A complex Hermitian M×M matrix variable W = X + jY stored as M² reals:
+/// X_ij for i ≤ j, then Y_ij for i < j.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct HermVar {
+    pub start: usize,
+    pub m: usize,
+}
+
+impl HermVar {
+    /// Number of real variables for an M×M Hermitian matrix.
+    pub fn len(m: usize) -> usize {
+        m * m
+    }
+    /// Index of X_ij (real part), any order of i, j.
+    pub fn re(&self, i: usize, j: usize) -> usize {
+        let (i, j) = if i <= j { (i, j) } else { (j, i) };
+        self.start + j * (j + 1) / 2 + i
+    }
+    /// Index of Y_ij for i < j (imaginary part; Y_ji = −Y_ij).
+    pub fn im(&self, i: usize, j: usize) -> usize {
+        debug_assert!(i < j);
+        self.start + self.m * (self.m + 1) / 2 + j * (j - 1) / 2 + i
+    }
+    /// Tr(W) = Σ X_ii.
+    pub fn trace(&self) -> Affine {
+        Affine {
+            terms: (0..self.m).map(|i| (self.re(i, i), 1.0)).collect(),
+            constant: 0.0,
+        }
+    }
+    /// Tr(W G) for Hermitian G: Σ_i X_ii G_ii + 2 Σ_{i<j} (X_ij Re G_ij + Y_ij Im G_ij).
+    pub fn inner(&self, g: &CMat) -> Affine {
+        let mut terms = Vec::with_capacity(self.m * self.m);
+        for i in 0..self.m {
+            terms.push((self.re(i, i), g[(i, i)].re));
+            for j in i + 1..self.m {
+                terms.push((self.re(i, j), 2.0 * g[(i, j)].re));
+                terms.push((self.im(i, j), 2.0 * g[(i, j)].im));
+            }
+        }
+        Affine {
+            terms,
+            constant: 0.0,
+        }
+    }
+    /// The real embedding [[X, −Y], [Y, X]] (2M×2M), PSD iff W is.
+    pub fn embed(&self) -> SymAffine {
+        let m = self.m;
+        let mut s = SymAffine::zeros(2 * m);
+        for i in 0..m {
+            for j in i..m {
+                *s.get_mut(i, j) = Affine::var(self.re(i, j), 1.0);
+                *s.get_mut(i + m, j + m) = Affine::var(self.re(i, j), 1.0);
+            }
+        }
+        // Upper-right block (rows 0..m, cols m..2m) is −Y: entry (i, j+m) = −Y_ij.
+        for i in 0..m {
+            for j in 0..m {
+                let e = match i.cmp(&j) {
+                    std::cmp::Ordering::Less => Affine::var(self.im(i, j), -1.0),
+                    std::cmp::Ordering::Greater => Affine::var(self.im(j, i), 1.0),
+                    std::cmp::Ordering::Equal => Affine::default(),
+                };
+                *s.get_mut(i, j + m) = e;
+            }
+        }
+        s
+    }
+    /// The real coordinates of W − G for a constant Hermitian G, scaled so
+    /// that their Euclidean norm is ‖W − G‖_F: (X_ii − G_ii, √2(X_ij − Re G_ij), √2(Y_ij − Im G_ij)).
+    pub fn frobenius_coords(&self, g: &CMat) -> Vec<Affine> {
+        let s2 = std::f64::consts::SQRT_2;
+        let mut out = Vec::with_capacity(self.m * self.m);
+        for i in 0..self.m {
+            out.push(Affine::var(self.re(i, i), 1.0).plus_const(-g[(i, i)].re));
+            for j in i + 1..self.m {
+                out.push(Affine::var(self.re(i, j), s2).plus_const(-s2 * g[(i, j)].re));
+                out.push(Affine::var(self.im(i, j), s2).plus_const(-s2 * g[(i, j)].im));
+            }
+        }
+        out
+    }
+    /// Reads W back from a solution vector.
+    pub fn value(&self, x: &[f64]) -> CMat {
+        use num_complex::Complex64;
+        let m = self.m;
+        let mut w = CMat::zeros(m, m);
+        for i in 0..m {
+            w[(i, i)] = Complex64::new(x[self.re(i, i)], 0.0);
+            for j in i + 1..m {
+                let v = Complex64::new(x[self.re(i, j)], x[self.im(i, j)]);
+                w[(i, j)] = v;
+                w[(j, i)] = v.conj();
+            }
+        }
+        w
+    }
+}
+
+/// A conic problem under construction.
+#[derive(Debug, Default)]
+pub struct ConicProblem {
+    pub n_vars: usize,
+    pub q: Vec<f64>,
+    rows_i: Vec<usize>,
+    rows_j: Vec<usize>,
+    rows_v: Vec<f64>,
+    b: Vec<f64>,
+    cones: Vec<SupportedConeT<f64>>,
+    /// P (upper triangle triplets), for quadratic objectives.
+    p_triplets: Vec<(usize, usize, f64)>,
+}
+
+/// What a solve returned.
+#[derive(Debug, Clone)]
+pub struct ConicSolution {
+    pub x: Vec<f64>,
+    pub status: SolverStatus,
+    pub objective: f64,
+    pub iterations: u32,
+    pub seconds: f64,
+}
+
+/// Solver settings used throughout (measured choices, see the README).
+#[derive(Debug, Clone)]
+pub struct SolveSettings {
+    pub tolerance: f64,
+    pub max_iter: u32,
+    pub verbose: bool,
+}
+
+impl Default for SolveSettings {
+    fn default() -> Self {
+        SolveSettings {
+            tolerance: 1e-7,
+            max_iter: 200,
+            verbose: false,
+        }
+    }
+}
+
+impl ConicProblem {
+    pub fn new() -> ConicProblem {
+        ConicProblem::default()
+    }
+    /// Adds `count` variables with zero cost; returns the first index.
+    pub fn add_vars(&mut self, count: usize) -> usize {
+        let s = self.n_vars;
+        self.n_vars += count;
+        self.q.resize(self.n_vars, 0.0);
+        s
+    }
+    /// Adds a Hermitian M×M matrix variable.
+    pub fn add_herm(&mut self, m: usize) -> HermVar {
+        HermVar {
+            start: self.add_vars(HermVar::len(m)),
+            m,
+        }
+    }
+    /// Adds c·e to the linear objective (e's constant is dropped).
+    pub fn add_cost(&mut self, e: &Affine, c: f64) {
+        for &(i, v) in &e.terms {
+            self.q[i] += c * v;
+        }
+    }
+    /// Adds ½ c x_i² to the objective.
+    pub fn add_square_cost(&mut self, i: usize, c: f64) {
+        self.p_triplets.push((i, i, c));
+    }
+    /// Appends a block's rows: s = b − A x, so A = −coefficients, b = constant.
+    pub fn push(&mut self, block: Block) {
+        for e in &block.slacks {
+            let r = self.b.len();
+            // Coefficients below 1e-13 of the row's largest are rounding noise.
+            let big = e.terms.iter().fold(0.0f64, |a, t| a.max(t.1.abs()));
+            for &(j, v) in &e.terms {
+                if v.abs() > 1e-13 * big {
+                    self.rows_i.push(r);
+                    self.rows_j.push(j);
+                    self.rows_v.push(-v);
+                }
+            }
+            self.b.push(e.constant);
+        }
+        self.cones.push(block.cone);
+    }
+    /// Number of constraint rows so far.
+    pub fn n_rows(&self) -> usize {
+        self.b.len()
+    }
+    /// Number of cones of the PSD kind (for reports and benchmarks).
+    pub fn n_psd_cones(&self) -> usize {
+        self.cones
+            .iter()
+            .filter(|c| matches!(c, SupportedConeT::PSDTriangleConeT(_)))
+            .count()
+    }
+
+    /// Solves with Clarabel. Any status but Solved is an [`Error::Solver`]
+    /// naming it (and `what`), never a silently used iterate.
+    pub fn solve(&self, what: &str, settings: &SolveSettings) -> Result<ConicSolution> {
+        let sol = self.solve_any(settings)?;
+        if sol.status != SolverStatus::Solved {
+            return Err(Error::Solver(format!(
+                "{what}: Clarabel ended with status {:?} after {} iterations ({:.2} s)",
+                sol.status, sol.iterations, sol.seconds
+            )));
+        }
+        Ok(sol)
+    }
+
+    /// Prints the range of |A| and |b| per cone kind (debugging scaling).
+    fn print_stats(&self) {
+        let mut row_cone = Vec::with_capacity(self.b.len());
+        for c in &self.cones {
+            let (name, dim) = match c {
+                SupportedConeT::ZeroConeT(d) => ("zero", *d),
+                SupportedConeT::NonnegativeConeT(d) => ("nonneg", *d),
+                SupportedConeT::SecondOrderConeT(d) => ("soc", *d),
+                SupportedConeT::ExponentialConeT() => ("exp", 3),
+                SupportedConeT::PSDTriangleConeT(d) => ("psd", d * (d + 1) / 2),
+                _ => ("other", 0),
+            };
+            row_cone.extend(std::iter::repeat_n(name, dim));
+        }
+        let mut stats: std::collections::BTreeMap<&str, (f64, f64, f64)> = Default::default();
+        for (k, &r) in self.rows_i.iter().enumerate() {
+            let v = self.rows_v[k].abs();
+            let e = stats
+                .entry(row_cone[r])
+                .or_insert((f64::INFINITY, 0.0, 0.0));
+            e.0 = e.0.min(v);
+            e.1 = e.1.max(v);
+        }
+        for (r, b) in self.b.iter().enumerate() {
+            let e = stats
+                .entry(row_cone[r])
+                .or_insert((f64::INFINITY, 0.0, 0.0));
+            e.2 = e.2.max(b.abs());
+        }
+        for (k, (lo, hi, b)) in stats {
+            eprintln!("cone {k}: |A| in [{lo:.3e}, {hi:.3e}], max |b| {b:.3e}");
+        }
+        let qmax = self.q.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+        eprintln!("max |q| {qmax:.3e}");
+    }
+
+    /// Solves and returns whatever status Clarabel reached.
+    pub fn solve_any(&self, settings: &SolveSettings) -> Result<ConicSolution> {
+        if std::env::var_os("ISAC_CLARABEL_VERBOSE").is_some() {
+            self.print_stats();
+        }
+        let n = self.n_vars;
+        let m = self.b.len();
+        let a = CscMatrix::new_from_triplets(
+            m,
+            n,
+            self.rows_i.clone(),
+            self.rows_j.clone(),
+            self.rows_v.clone(),
+        );
+        let (pi, pj, pv) =
+            self.p_triplets
+                .iter()
+                .fold((vec![], vec![], vec![]), |mut acc, &(i, j, v)| {
+                    acc.0.push(i.min(j));
+                    acc.1.push(i.max(j));
+                    acc.2.push(v);
+                    acc
+                });
+        let p = CscMatrix::new_from_triplets(n, n, pi, pj, pv);
+        let t = settings.tolerance;
+        let s = DefaultSettings {
+            verbose: settings.verbose || std::env::var_os("ISAC_CLARABEL_VERBOSE").is_some(),
+            max_iter: settings.max_iter,
+            tol_gap_abs: t,
+            tol_gap_rel: t,
+            tol_feas: t,
+            tol_ktratio: 1e-6,
+            direct_solve_method: "faer".to_string(),
+            max_threads: 1,
+            presolve_enable: true,
+            ..DefaultSettings::default()
+        };
+        let mut solver = DefaultSolver::new(&p, &self.q, &a, &self.b, &self.cones, s)
+            .map_err(|e| Error::Solver(format!("problem data rejected by Clarabel: {e:?}")))?;
+        solver.solve();
+        let sol = &solver.solution;
+        Ok(ConicSolution {
+            x: sol.x.clone(),
+            status: sol.status,
+            objective: sol.obj_val,
+            iterations: sol.iterations,
+            seconds: sol.solve_time,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use num_complex::Complex64;
+
+    #[test]
+    fn herm_inner_matches_complex_trace() {
+        // W = [[2, 1+i],[1−i, 3]], G = [[1, 2−i],[2+i, 4]]:
+        // Tr(WG) = 2·1 + (1+i)(2+i) + (1−i)(2−i) + 3·4 = 2 + (1+3i) + (1−3i) + 12 = 16.
+        let h = HermVar { start: 0, m: 2 };
+        let mut x = vec![0.0; 4];
+        x[h.re(0, 0)] = 2.0;
+        x[h.re(1, 1)] = 3.0;
+        x[h.re(0, 1)] = 1.0;
+        x[h.im(0, 1)] = 1.0;
+        let g = CMat::from_row_slice(
+            2,
+            2,
+            &[
+                Complex64::new(1.0, 0.0),
+                Complex64::new(2.0, -1.0),
+                Complex64::new(2.0, 1.0),
+                Complex64::new(4.0, 0.0),
+            ],
+        );
+        assert!((h.inner(&g).eval(&x) - 16.0).abs() < 1e-12);
+        assert!((h.trace().eval(&x) - 5.0).abs() < 1e-12);
+        let w = h.value(&x);
+        assert_eq!(w[(1, 0)], Complex64::new(1.0, -1.0));
+    }
+
+    #[test]
+    fn psd_block_packs_upper_triangle_with_sqrt2() {
+        // 2×2 [[a, b],[b, c]] → (a, √2 b, c).
+        let mut s = SymAffine::zeros(2);
+        *s.get_mut(0, 0) = Affine::var(0, 1.0);
+        *s.get_mut(0, 1) = Affine::var(1, 1.0);
+        *s.get_mut(1, 1) = Affine::var(2, 1.0);
+        let b = psd_block(&s);
+        let x = [1.0, 2.0, 3.0];
+        let v: Vec<f64> = b.slacks.iter().map(|e| e.eval(&x)).collect();
+        assert_eq!(v, vec![1.0, 2.0 * std::f64::consts::SQRT_2, 3.0]);
+    }
+
+    #[test]
+    fn embedding_of_hermitian_is_real_symmetric_form() {
+        // W = [[1, i],[−i, 1]] → [[1,0,0,−1],[0,1,1,0],[0,1,1,0],[−1,0,0,1]].
+        let h = HermVar { start: 0, m: 2 };
+        let mut x = vec![0.0; 4];
+        x[h.re(0, 0)] = 1.0;
+        x[h.re(1, 1)] = 1.0;
+        x[h.im(0, 1)] = 1.0;
+        let e = h.embed();
+        let want = [
+            [1.0, 0.0, 0.0, -1.0],
+            [0.0, 1.0, 1.0, 0.0],
+            [0.0, 1.0, 1.0, 0.0],
+            [-1.0, 0.0, 0.0, 1.0],
+        ];
+        for (i, row) in want.iter().enumerate() {
+            for (j, &w) in row.iter().enumerate() {
+                assert_eq!(e.get(i, j).eval(&x), w, "({i},{j})");
+            }
+        }
+    }
+
+    #[test]
+    fn frobenius_coords_norm() {
+        // W = [[1, i],[−i, 1]], G = 0: ‖W‖_F² = 1 + 1 + 2·1 = 4.
+        let h = HermVar { start: 0, m: 2 };
+        let mut x = vec![0.0; 4];
+        x[h.re(0, 0)] = 1.0;
+        x[h.re(1, 1)] = 1.0;
+        x[h.im(0, 1)] = 1.0;
+        let n2: f64 = h
+            .frobenius_coords(&CMat::zeros(2, 2))
+            .iter()
+            .map(|e| e.eval(&x).powi(2))
+            .sum();
+        assert!((n2 - 4.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn tiny_sdp_log_and_square_blocks_solve() {
+        // min Tr(W) s.t. W ⪰ 0 (2×2 Hermitian), Tr(W G) ≥ 1 with G = diag(1, 4):
+        // optimum puts everything on the second diagonal: Tr(W) = 1/4.
+        let mut p = ConicProblem::new();
+        let w = p.add_herm(2);
+        p.add_cost(&w.trace(), 1.0);
+        p.push(psd_block(&w.embed()));
+        let g = CMat::from_diagonal(&nalgebra::DVector::from_vec(vec![
+            Complex64::new(1.0, 0.0),
+            Complex64::new(4.0, 0.0),
+        ]));
+        p.push(nonneg_block(vec![w.inner(&g).plus_const(-1.0)]));
+        let sol = p.solve("test", &SolveSettings::default()).unwrap();
+        assert!((sol.objective - 0.25).abs() < 1e-6, "{}", sol.objective);
+
+        // max r s.t. r ≤ ln(u), u ≤ e²  → r = 2.
+        let mut p = ConicProblem::new();
+        let r = p.add_vars(1);
+        let u = p.add_vars(1);
+        p.add_cost(&Affine::var(r, 1.0), -1.0);
+        p.push(log_block(Affine::var(r, 1.0), Affine::var(u, 1.0)));
+        p.push(nonneg_block(vec![
+            Affine::constant(2f64.exp()).plus_var(u, -1.0)
+        ]));
+        let sol = p.solve("test", &SolveSettings::default()).unwrap();
+        assert!((sol.x[r] - 2.0).abs() < 1e-6, "{}", sol.x[r]);
+
+        // max x s.t. x² ≤ 2·y, y ≤ 8 → x = 4.
+        let mut p = ConicProblem::new();
+        let x = p.add_vars(1);
+        let y = p.add_vars(1);
+        p.add_cost(&Affine::var(x, 1.0), -1.0);
+        p.push(square_le_block(Affine::var(x, 1.0), &Affine::var(y, 1.0)));
+        p.push(nonneg_block(vec![Affine::constant(8.0).plus_var(y, -1.0)]));
+        let sol = p.solve("test", &SolveSettings::default()).unwrap();
+        assert!((sol.x[x] - 4.0).abs() < 1e-5, "{}", sol.x[x]);
+    }
+}
