@@ -8,6 +8,10 @@ use clap::{Parser, Subcommand, ValueEnum};
 
 use crate::error::{Error, Result};
 use crate::evaluate::{evaluate, finish_plan, Evaluation};
+use crate::mission::{
+    build_mission, export, export_all, load_mission, Autopilot, ExportFormat, Finish,
+    MissionOptions,
+};
 use crate::optimize::heuristic::{heuristic_decision, Via};
 use crate::plan::{Iteration, Plan, SolveReport};
 use crate::scenario::Scenario;
@@ -58,6 +62,34 @@ pub enum Command {
         /// Which planner to run.
         #[arg(long, value_enum, default_value = "proposed")]
         scheme: Scheme,
+        /// Also write the mission files (plan.plan, plan.waypoints,
+        /// plan.mission.json) into this directory.
+        #[arg(long)]
+        export: Option<PathBuf>,
+        /// Autopilot flavour of the --export files.
+        #[arg(long, value_enum, default_value = "ardupilot")]
+        autopilot: Autopilot,
+    },
+    /// Write a plan's mission as a QGroundControl .plan, a QGC WPL 110 file,
+    /// or the MISSION_ITEM_INT items as JSON.
+    Export {
+        /// The plan (plan.json).
+        plan: PathBuf,
+        /// Output format.
+        #[arg(long, value_enum)]
+        format: ExportFormat,
+        /// Autopilot flavour: ArduPilot puts home at item 0, PX4 has none.
+        #[arg(long, value_enum)]
+        autopilot: Autopilot,
+        /// Output file (written atomically).
+        #[arg(short = 'o', long = "out")]
+        out: PathBuf,
+        /// What the vehicle does after the last waypoint.
+        #[arg(long, value_enum, default_value = "hold")]
+        finish: Finish,
+        /// Merge consecutive slots whose velocities differ by less than this (m/s).
+        #[arg(long, value_name = "M/S")]
+        merge_tolerance: Option<f64>,
     },
     /// Recompute every figure and constraint of a plan; exit 0 only when it is
     /// feasible and its stated figures match.
@@ -77,7 +109,32 @@ pub fn run(cli: &Cli) -> Result<()> {
             scenario,
             out,
             scheme,
-        } => plan(scenario, out, *scheme, cli.quiet),
+            export,
+            autopilot,
+        } => plan(
+            scenario,
+            out,
+            *scheme,
+            export.as_deref(),
+            *autopilot,
+            cli.quiet,
+        ),
+        Command::Export {
+            plan,
+            format,
+            autopilot,
+            out,
+            finish,
+            merge_tolerance,
+        } => export_cmd(
+            plan,
+            *format,
+            *autopilot,
+            out,
+            *finish,
+            *merge_tolerance,
+            cli.quiet,
+        ),
         Command::Evaluate { plan, scenario } => evaluate_cmd(plan, scenario),
     }
 }
@@ -161,7 +218,14 @@ pub fn plan_scheme(sc: &Scenario, scheme: Scheme) -> Result<Plan> {
     Ok(plan)
 }
 
-fn plan(scenario: &Path, out: &Path, scheme: Scheme, quiet: bool) -> Result<()> {
+fn plan(
+    scenario: &Path,
+    out: &Path,
+    scheme: Scheme,
+    export: Option<&Path>,
+    autopilot: Autopilot,
+    quiet: bool,
+) -> Result<()> {
     let sc = Scenario::from_path(scenario)?;
     std::fs::create_dir_all(out).map_err(|e| Error::Io {
         path: out.to_path_buf(),
@@ -173,6 +237,52 @@ fn plan(scenario: &Path, out: &Path, scheme: Scheme, quiet: bool) -> Result<()> 
     if !quiet {
         print_summary(&plan);
         println!("wrote {}", path.display());
+    }
+    if let Some(dir) = export {
+        std::fs::create_dir_all(dir).map_err(|e| Error::Io {
+            path: dir.to_path_buf(),
+            source: e,
+        })?;
+        let m = build_mission(&plan, &MissionOptions::for_autopilot(autopilot))?;
+        let files = export_all(&m, dir, "plan")?;
+        if !quiet {
+            for f in files {
+                println!("wrote {}", f.display());
+            }
+        }
+    }
+    Ok(())
+}
+
+#[allow(clippy::too_many_arguments)]
+fn export_cmd(
+    plan: &Path,
+    format: ExportFormat,
+    autopilot: Autopilot,
+    out: &Path,
+    finish: Finish,
+    merge_tolerance: Option<f64>,
+    quiet: bool,
+) -> Result<()> {
+    let opts = MissionOptions {
+        autopilot,
+        finish,
+        merge_tolerance,
+        ..MissionOptions::for_autopilot(autopilot)
+    };
+    let m = load_mission(plan, &opts)?;
+    export(&m, format, out)?;
+    if !quiet {
+        println!(
+            "wrote {} ({} items, {} flavour, largest deviation of merged legs {:.3} m)",
+            out.display(),
+            m.item_count(),
+            autopilot,
+            m.max_merge_deviation_m
+        );
+        for n in &m.notes {
+            println!("note: {n}");
+        }
     }
     Ok(())
 }

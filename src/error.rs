@@ -14,7 +14,7 @@ pub enum Error {
         source: std::io::Error,
     },
     /// A scenario file is not valid (syntax, unknown key, wrong type, bad value).
-    #[error("{0}")]
+    #[error(transparent)]
     Scenario(#[from] crate::scenario::ScenarioError),
     /// A plan file cannot be read as `isac-plan/1`.
     #[error("{}: not a valid plan: {message}", path.display())]
@@ -28,6 +28,9 @@ pub enum Error {
     /// A conic solve ended with a status other than Solved.
     #[error("solver: {0}")]
     Solver(String),
+    /// A plan cannot be turned into a mission, or a mission file is bad (exit 2).
+    #[error(transparent)]
+    Mission(#[from] crate::mission::MissionError),
     /// `evaluate`: the plan is infeasible or its stated figures do not match.
     #[error("plan rejected: {0}")]
     PlanRejected(String),
@@ -41,7 +44,11 @@ impl Error {
     /// 1 anything else.
     pub fn exit_code(&self) -> i32 {
         match self {
-            Error::Io { .. } | Error::Scenario(_) | Error::BadPlan { .. } | Error::BadInput(_) => 2,
+            Error::Io { .. }
+            | Error::Scenario(_)
+            | Error::BadPlan { .. }
+            | Error::BadInput(_)
+            | Error::Mission(_) => 2,
             Error::Infeasible(_) => 3,
             Error::PlanRejected(_) | Error::Solver(_) | Error::Internal(_) => 1,
         }

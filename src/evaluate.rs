@@ -602,7 +602,10 @@ fn compare_figures(
     // relative is a few mm, and survives a JSON round trip.
     let (po, so) = (&plan.origin, &sc.origin);
     let same = |a: f64, b: f64| (a - b).abs() <= 1e-9 * b.abs().max(1.0);
-    if !(same(po.lat_deg, so.lat_deg) && same(po.lon_deg, so.lon_deg) && same(po.alt_amsl_m, so.alt_amsl_m)) {
+    if !(same(po.lat_deg, so.lat_deg)
+        && same(po.lon_deg, so.lon_deg)
+        && same(po.alt_amsl_m, so.alt_amsl_m))
+    {
         out.push(format!(
             "origin: plan {:?}, scenario {:?}",
             plan.origin, sc.origin

@@ -228,11 +228,25 @@ impl Scenario {
     pub fn from_toml_str(text: &str, file: &Path) -> Result<Scenario, ScenarioError> {
         let scenario: Scenario = toml::from_str(text).map_err(|e| {
             let line_col = e.span().map(|s| line_col(text, s.start));
+            let mut message = e.message().trim().to_string();
+            if message.is_empty() {
+                // toml has no words for a text that ends where a value belongs.
+                let at_end = e
+                    .span()
+                    .and_then(|s| text.get(s.start..))
+                    .is_some_and(|r| r.trim().is_empty());
+                message = if at_end {
+                    "invalid TOML: the file ends where a value should be"
+                } else {
+                    "invalid TOML"
+                }
+                .into();
+            }
             ScenarioError {
                 file: file.to_path_buf(),
                 key: e.span().and_then(|s| key_at(text, s.start)),
                 line_col,
-                message: e.message().trim().to_string(),
+                message,
             }
         })?;
         scenario

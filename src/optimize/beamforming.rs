@@ -221,7 +221,10 @@ pub fn c2c_sum_block(r: &[usize], r_min: f64) -> Block {
 
 /// μ' ≥ 0 and s·φ' ≥ 1.
 pub fn aux_bounds_block(mu: usize, phi: usize, s: f64) -> Block {
-    nonneg_block(vec![Affine::var(mu, 1.0), Affine::var(phi, 1.0).plus_const(-1.0 / s)])
+    nonneg_block(vec![
+        Affine::var(mu, 1.0),
+        Affine::var(phi, 1.0).plus_const(-1.0 / s),
+    ])
 }
 
 /// The scales (t, s) of the auxiliaries at an SCA point.
@@ -308,7 +311,13 @@ impl crate::optimize::conic::SymAffine {
 }
 
 /// Builds P2 around the SCA point.
-pub fn build_p2(sc: &Scenario, geo: &Geometry, point: &ScaPoint, tau: Option<f64>) -> (ConicProblem, Layout) {
+#[allow(clippy::needless_range_loop)]
+pub fn build_p2(
+    sc: &Scenario,
+    geo: &Geometry,
+    point: &ScaPoint,
+    tau: Option<f64>,
+) -> (ConicProblem, Layout) {
     let n = geo.hbar.len();
     let (k, m) = (sc.k(), sc.m());
     let p_max = sc.p_max_w() * (1.0 - 1e-7);
@@ -352,7 +361,12 @@ pub fn build_p2(sc: &Scenario, geo: &Geometry, point: &ScaPoint, tau: Option<f64
                     p.push(b);
                 }
             }
-            p.push(c3_block(&wt, alpha, &(&r_d / Complex64::new(omega, 0.0)), c3 / omega));
+            p.push(c3_block(
+                &wt,
+                alpha,
+                &(&r_d / Complex64::new(omega, 0.0)),
+                c3 / omega,
+            ));
             cands.push((*e, alpha, wt));
             gs.push(c(g));
         }
@@ -396,7 +410,10 @@ pub fn build_p2(sc: &Scenario, geo: &Geometry, point: &ScaPoint, tau: Option<f64
     }
     for (kk, u) in sc.users.iter().enumerate() {
         let r: Vec<usize> = lay.r.iter().map(|rs| rs[kk]).collect();
-        p.push(c2c_sum_block(&r, u.min_rate_bps_hz * (1.0 + RATE_MARGIN) + 1e-7));
+        p.push(c2c_sum_block(
+            &r,
+            u.min_rate_bps_hz * (1.0 + RATE_MARGIN) + 1e-7,
+        ));
     }
     for (e, t) in sc.targets.iter().enumerate() {
         let mut terms: Vec<(HermVar, &CMat)> = Vec::new();
@@ -574,7 +591,11 @@ pub fn solve_p2(sc: &Scenario, init: &Decision, opts: &P2Options) -> Result<P2Re
         .w
         .iter()
         .zip(&lay.unit)
-        .map(|(ws, u)| ws.iter().map(|w| w.value(&x) * Complex64::new(*u, 0.0)).collect())
+        .map(|(ws, u)| {
+            ws.iter()
+                .map(|w| w.value(&x) * Complex64::new(*u, 0.0))
+                .collect()
+        })
         .collect();
     let sensing: Vec<Option<usize>> = lay
         .cand
@@ -726,14 +747,16 @@ impl Lcg {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::model::channel::rate;
 
     fn scenario(users: &[([f64; 2], f64)], targets: bool, n: usize) -> Scenario {
-        let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/missions/paper-fig3.toml")).unwrap();
-        let mut sc = Scenario::from_toml_str(&text, std::path::Path::new("paper-fig3.toml")).unwrap();
+        let text = std::fs::read_to_string(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/missions/paper-fig3.toml"
+        ))
+        .unwrap();
+        let mut sc =
+            Scenario::from_toml_str(&text, std::path::Path::new("paper-fig3.toml")).unwrap();
         sc.mission.duration_s = n as f64;
-        sc.users.truncate(1);
-        let proto = sc.users[0].clone();
         sc.users = users
             .iter()
             .enumerate()
@@ -741,7 +764,6 @@ mod tests {
                 name: format!("u{}", i + 1),
                 position: *p,
                 min_rate_bps_hz: *r,
-                ..proto.clone()
             })
             .collect();
         if !targets {

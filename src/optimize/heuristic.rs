@@ -256,7 +256,10 @@ fn leg_speeds(
     Some(u)
 }
 
-/// Smallest slot count that can fly `len` at cruise speed ≤ `v`.
+/// Smallest slot count, at most `limit`, that can fly `len` at cruise speed
+/// ≤ `v`. No slot flies faster than min(v, v_max), so the search starts at
+/// len/(min(v, v_max)·δt) and only the ramps add slots beyond it.
+#[allow(clippy::too_many_arguments)]
 fn min_slots(
     len: f64,
     dt: f64,
@@ -265,12 +268,21 @@ fn min_slots(
     be: Boundary,
     a: f64,
     v_max: f64,
+    limit: usize,
 ) -> Option<usize> {
     if len <= 1e-9 {
         return Some(0);
     }
     let target = len / dt;
-    (1..=100_000).find(|&m| {
+    let cap = v.min(v_max);
+    if cap <= 0.0 {
+        return None;
+    }
+    let lower = (target / cap).floor();
+    if !lower.is_finite() || lower > limit as f64 {
+        return None;
+    }
+    (lower.max(1.0) as usize..=limit).find(|&m| {
         let d: f64 = profile(m, v, bs, be, a, v_max).iter().sum();
         d >= target - 1e-9 && reach(m, bs, be, a, v_max).is_some_and(|(lo, _)| lo <= target + 1e-9)
     })
@@ -364,13 +376,31 @@ pub fn heuristic_trajectory(sc: &Scenario, via: Via) -> Result<Trajectory> {
     let slots_for = |v: f64| -> Option<Vec<usize>> {
         legs.iter()
             .zip(&lens)
-            .map(|(&(i, j), &l)| min_slots(l, dt, v, boundary(i, v), boundary(j, v), a, v_max))
+            .map(|(&(i, j), &l)| {
+                min_slots(l, dt, v, boundary(i, v), boundary(j, v), a, v_max, n_total)
+            })
             .collect()
     };
 
     let (v_star, _) = min_power_speed(&sc.uav.rotor, v_max);
-    let fastest =
-        slots_for(v_max).ok_or_else(|| Error::Internal("no speed profile at v_max".into()))?;
+    // Fewest slots per leg at v_max; a leg that needs more than N counts as N + 1.
+    let fastest: Vec<usize> = legs
+        .iter()
+        .zip(&lens)
+        .map(|(&(i, j), &l)| {
+            min_slots(
+                l,
+                dt,
+                v_max,
+                boundary(i, v_max),
+                boundary(j, v_max),
+                a,
+                v_max,
+                n_total,
+            )
+            .unwrap_or(n_total + 1)
+        })
+        .collect();
     if fastest.iter().sum::<usize>() > budget {
         // Name the first target that cannot be reached in time.
         let mut used = 0usize;

@@ -1,0 +1,441 @@
+//! `isac-planner plan` end to end (shared/spec/cli.md): the heuristic plan
+//! for paper-fig3 is written, accepted by `evaluate`, hovers where it senses,
+//! and the command line behaves (summary, -q, --help, bad flags).
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use isac_planner::plan::Plan;
+use isac_planner::scenario::Scenario;
+
+const BIN: &str = env!("CARGO_BIN_EXE_isac-planner");
+
+fn fig3_path() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("missions/paper-fig3.toml")
+}
+
+struct Run {
+    code: i32,
+    stdout: String,
+    stderr: String,
+}
+
+fn run<I, S>(args: I) -> Run
+where
+    I: IntoIterator<Item = S>,
+    S: AsRef<std::ffi::OsStr>,
+{
+    let out = Command::new(BIN)
+        .args(args)
+        .env_remove("RUST_LOG")
+        .output()
+        .expect("run isac-planner");
+    Run {
+        code: out.status.code().expect("exit code"),
+        stdout: String::from_utf8_lossy(&out.stdout).into_owned(),
+        stderr: String::from_utf8_lossy(&out.stderr).into_owned(),
+    }
+}
+
+/// `plan paper-fig3 --out DIR --scheme heuristic [extra...]`.
+fn plan_fig3(out: &Path, extra: &[&str]) -> Run {
+    let mut args: Vec<std::ffi::OsString> = extra.iter().map(|s| s.into()).collect();
+    args.extend([
+        "plan".into(),
+        fig3_path().into_os_string(),
+        "--out".into(),
+        out.as_os_str().to_owned(),
+    ]);
+    args.extend(["--scheme".into(), "heuristic".into()]);
+    run(args)
+}
+
+#[test]
+fn heuristic_plan_is_written_and_accepted_by_evaluate() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("new/sub/dir");
+    let r = plan_fig3(&out, &[]);
+    assert_eq!(r.code, 0, "stdout:\n{}\nstderr:\n{}", r.stdout, r.stderr);
+    let path = out.join("plan.json");
+    assert!(path.is_file(), "--out DIR is created and holds plan.json");
+
+    let plan = Plan::from_path(&path).expect("a valid isac-plan/1 file");
+    assert_eq!(plan.format, "isac-plan/1");
+    assert_eq!(plan.scenario, "paper-fig3");
+    assert_eq!(plan.scheme, "heuristic");
+    assert_eq!((plan.slot_s, plan.altitude_m), (1.0, 40.0));
+    assert_eq!((plan.start, plan.end), ([50.0, 250.0], [450.0, 250.0]));
+    assert_eq!(
+        (
+            plan.origin.lat_deg,
+            plan.origin.lon_deg,
+            plan.origin.alt_amsl_m
+        ),
+        (49.573, 11.027, 280.0)
+    );
+    assert!(
+        plan.feasible && plan.violations.is_empty(),
+        "{:?}",
+        plan.violations
+    );
+    assert!(plan.solve_seconds >= 0.0);
+    assert_eq!(plan.iterations.len(), 1);
+    assert!(
+        plan.iterations[0]
+            .step
+            .as_deref()
+            .is_some_and(|s| s.starts_with("heuristic")),
+        "{:?}",
+        plan.iterations
+    );
+    assert_eq!(plan.iterations[0].objective_w, plan.average_power_w);
+    assert_eq!(plan.slots.len(), 55);
+    for (i, s) in plan.slots.iter().enumerate() {
+        assert_eq!(s.n, i + 1);
+        assert_eq!(s.beamformers.len(), 2, "K = 2 beamformers in slot {}", s.n);
+        assert!(
+            s.beamformers.iter().all(|b| b.len() == 6),
+            "M = 6 entries in slot {}",
+            s.n
+        );
+    }
+    // Stated figures are consistent with each other.
+    assert!((plan.average_power_w - plan.propulsion_power_w - plan.transmit_power_w).abs() < 1e-9);
+    assert!((plan.energy_j - 55.0 * plan.average_power_w).abs() < 1e-6);
+
+    let r = run([
+        std::ffi::OsStr::new("evaluate"),
+        path.as_os_str(),
+        fig3_path().as_os_str(),
+    ]);
+    assert_eq!(
+        r.code, 0,
+        "evaluate accepts the plan; stdout:\n{}\nstderr:\n{}",
+        r.stdout, r.stderr
+    );
+    assert!(
+        r.stdout.contains("feasible: every constraint holds"),
+        "{}",
+        r.stdout
+    );
+    assert!(
+        r.stdout
+            .contains("stated figures match the recomputed ones"),
+        "{}",
+        r.stdout
+    );
+}
+
+#[test]
+fn every_hover_slot_is_at_rest_within_5_m_of_its_target() {
+    let sc = Scenario::from_path(&fig3_path()).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let r = plan_fig3(dir.path(), &[]);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    let plan = Plan::from_path(&dir.path().join("plan.json")).unwrap();
+
+    let mut sensed = vec![Vec::new(); sc.e()];
+    for s in &plan.slots {
+        let Some(name) = &s.sensing_target else {
+            continue;
+        };
+        let e = sc
+            .target_index(name)
+            .unwrap_or_else(|| panic!("slot {}: unknown target {name}", s.n));
+        let t = sc.targets[e].position;
+        let d = (s.position[0] - t[0]).hypot(s.position[1] - t[1]);
+        assert!(d <= 5.0, "slot {} senses {name} from {d:.3} m", s.n);
+        assert_eq!(
+            s.velocity,
+            [0.0, 0.0],
+            "slot {} senses {name} while moving",
+            s.n
+        );
+        sensed[e].push(s.n);
+    }
+    for (e, t) in sc.targets.iter().enumerate() {
+        assert!(!sensed[e].is_empty(), "target {} is sensed", t.name);
+        assert!(sensed[e].len() <= t.max_sensing_slots as usize);
+        assert_eq!(
+            plan.targets[e].sensing_slots, sensed[e],
+            "target {} summary",
+            t.name
+        );
+    }
+    // Positions chain: q[n] = q[n−1] + v[n]·δt, ending at the end.
+    for w in plan.slots.windows(2) {
+        let q = [
+            w[0].position[0] + w[0].velocity[0],
+            w[0].position[1] + w[0].velocity[1],
+        ];
+        assert!(
+            (q[0] - w[1].position[0]).hypot(q[1] - w[1].position[1]) < 1e-6,
+            "slot {}",
+            w[1].n
+        );
+    }
+    // Within v_max and a_max.
+    for w in plan.slots.windows(2) {
+        let dv = (w[1].velocity[0] - w[0].velocity[0]).hypot(w[1].velocity[1] - w[0].velocity[1]);
+        assert!(dv <= 5.0 + 1e-6, "slots {}→{}: Δv {dv}", w[0].n, w[1].n);
+    }
+    for s in &plan.slots {
+        assert!(
+            s.velocity[0].hypot(s.velocity[1]) <= 15.0 + 1e-6,
+            "slot {}",
+            s.n
+        );
+    }
+}
+
+#[test]
+fn summary_on_stdout_names_power_snr_and_rates() {
+    let dir = tempfile::tempdir().unwrap();
+    let r = plan_fig3(dir.path(), &[]);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    let plan = Plan::from_path(&dir.path().join("plan.json")).unwrap();
+    let s = &r.stdout;
+    assert!(
+        s.contains(&format!(
+            "heuristic plan for paper-fig3: average power {:.3} W",
+            plan.average_power_w
+        )),
+        "{s}"
+    );
+    assert!(
+        s.contains(&format!("propulsion {:.3} W", plan.propulsion_power_w)),
+        "{s}"
+    );
+    assert!(s.contains(&format!("energy {:.1} J", plan.energy_j)), "{s}");
+    for u in &plan.users {
+        assert!(
+            s.contains(&format!("user {}: {:.4} bps/Hz", u.name, u.rate_bps_hz)),
+            "{s}"
+        );
+    }
+    for t in &plan.targets {
+        assert!(
+            s.contains(&format!(
+                "target {}: SNR {:.3} dB, hover slots {:?}",
+                t.name, t.snr_db, t.sensing_slots
+            )),
+            "{s}"
+        );
+    }
+    assert!(
+        s.contains(&format!("wrote {}", dir.path().join("plan.json").display())),
+        "{s}"
+    );
+    // The numbers themselves: ~129.85 W, 1.01 bps/Hz, 6.686 dB.
+    assert!(
+        (plan.average_power_w - 129.851).abs() < 0.01,
+        "{}",
+        plan.average_power_w
+    );
+    assert!(
+        s.contains("user u1: 1.0100 bps/Hz") && s.contains("user u2: 1.0100 bps/Hz"),
+        "{s}"
+    );
+    assert!(
+        s.contains("target t1: SNR 6.686 dB") && s.contains("target t2: SNR 6.686 dB"),
+        "{s}"
+    );
+}
+
+#[test]
+fn quiet_prints_no_progress() {
+    for flag in ["-q", "--quiet"] {
+        let dir = tempfile::tempdir().unwrap();
+        let r = plan_fig3(dir.path(), &[flag]);
+        assert_eq!(r.code, 0, "{}", r.stderr);
+        assert!(
+            r.stderr.is_empty(),
+            "{flag}: nothing on stderr, got:\n{}",
+            r.stderr
+        );
+        assert!(
+            !r.stdout.contains("wrote"),
+            "{flag}: no progress lines on stdout:\n{}",
+            r.stdout
+        );
+        assert!(
+            dir.path().join("plan.json").is_file(),
+            "{flag}: the plan is still written"
+        );
+    }
+    // -q is global: after the subcommand works too.
+    let dir = tempfile::tempdir().unwrap();
+    let r = run([
+        std::ffi::OsStr::new("plan"),
+        fig3_path().as_os_str(),
+        "--out".as_ref(),
+        dir.path().as_os_str(),
+        "--scheme".as_ref(),
+        "heuristic".as_ref(),
+        "-q".as_ref(),
+    ]);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    assert!(r.stderr.is_empty(), "{}", r.stderr);
+    // Errors are still printed under -q.
+    let r = run(["-q", "check", "/nonexistent/scenario.toml"]);
+    assert_eq!(r.code, 2);
+    assert!(r.stderr.starts_with("error: "), "{}", r.stderr);
+}
+
+#[test]
+fn plan_is_deterministic() {
+    let (a, b) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
+    assert_eq!(plan_fig3(a.path(), &["-q"]).code, 0);
+    assert_eq!(plan_fig3(b.path(), &["-q"]).code, 0);
+    let mut pa = Plan::from_path(&a.path().join("plan.json")).unwrap();
+    let mut pb = Plan::from_path(&b.path().join("plan.json")).unwrap();
+    // Only the timing may differ.
+    pa.solve_seconds = 0.0;
+    pb.solve_seconds = 0.0;
+    pa.iterations[0].seconds = 0.0;
+    pb.iterations[0].seconds = 0.0;
+    assert_eq!(pa, pb);
+}
+
+#[test]
+fn help_of_every_subcommand() {
+    let r = run(["--help"]);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    for cmd in ["check", "plan", "evaluate", "--quiet", "--verbose"] {
+        assert!(
+            r.stdout.contains(cmd),
+            "top-level help mentions {cmd}:\n{}",
+            r.stdout
+        );
+    }
+    let cases: [(&str, &[&str]); 3] = [
+        ("check", &["<SCENARIO>", "--quiet"]),
+        (
+            "plan",
+            &[
+                "<SCENARIO>",
+                "--out <OUT>",
+                "--scheme <SCHEME>",
+                "heuristic",
+                "proposed",
+                "--quiet",
+            ],
+        ),
+        ("evaluate", &["<PLAN>", "<SCENARIO>", "--quiet"]),
+    ];
+    for (cmd, needles) in cases {
+        let r = run([cmd, "--help"]);
+        assert_eq!(r.code, 0, "{cmd} --help: {}", r.stderr);
+        for n in needles {
+            assert!(
+                r.stdout.contains(n),
+                "`{cmd} --help` documents {n}:\n{}",
+                r.stdout
+            );
+        }
+        let r = run(["help", cmd]);
+        assert_eq!(r.code, 0, "help {cmd}: {}", r.stderr);
+    }
+    let r = run(["--version"]);
+    assert_eq!(r.code, 0);
+    assert!(r.stdout.starts_with("isac-planner "), "{}", r.stdout);
+}
+
+#[test]
+fn bad_command_lines_exit_2() {
+    let dir = tempfile::tempdir().unwrap();
+    let fig3 = fig3_path();
+    let fig3 = fig3.to_str().unwrap();
+    let out = dir.path().to_str().unwrap();
+    let cases: [(&[&str], &str); 7] = [
+        (&["check", fig3, "--bogus"], "--bogus"),
+        (&["--bogus", "check", fig3], "--bogus"),
+        (&["plan", fig3, "--scheme", "heuristic"], "--out"),
+        (
+            &["plan", fig3, "--out", out, "--scheme", "fastest"],
+            "fastest",
+        ),
+        (&["frobnicate"], "frobnicate"),
+        (&["evaluate", fig3], "<SCENARIO>"),
+        (&[], "Usage"),
+    ];
+    for (args, needle) in cases {
+        let r = run(args);
+        assert_eq!(r.code, 2, "{args:?}: stderr:\n{}", r.stderr);
+        assert!(
+            r.stderr.contains(needle),
+            "{args:?}: stderr names {needle:?}:\n{}",
+            r.stderr
+        );
+        assert!(r.stdout.is_empty(), "{args:?}: {}", r.stdout);
+    }
+}
+
+#[test]
+fn plan_into_a_file_path_is_bad_input() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("not-a-dir");
+    std::fs::write(&file, "x").unwrap();
+    let r = plan_fig3(&file, &[]);
+    assert_eq!(r.code, 2, "{}", r.stderr);
+    assert!(r.stderr.starts_with("error: "), "{}", r.stderr);
+    assert!(r.stderr.contains("not-a-dir"), "{}", r.stderr);
+}
+
+#[test]
+fn plan_of_a_bad_scenario_is_bad_input() {
+    let dir = tempfile::tempdir().unwrap();
+    let sc = dir.path().join("bad.toml");
+    let text = std::fs::read_to_string(fig3_path())
+        .unwrap()
+        .replace("antennas = 6", "antennas = 0");
+    std::fs::write(&sc, text).unwrap();
+    let r = run([
+        std::ffi::OsStr::new("plan"),
+        sc.as_os_str(),
+        "--out".as_ref(),
+        dir.path().join("out").as_os_str(),
+        "--scheme".as_ref(),
+        "heuristic".as_ref(),
+    ]);
+    assert_eq!(r.code, 2, "{}", r.stderr);
+    assert!(
+        r.stderr.contains("bad.toml: key `uav.antennas`"),
+        "{}",
+        r.stderr
+    );
+    assert!(
+        !dir.path().join("out/plan.json").exists(),
+        "no plan for a bad scenario"
+    );
+}
+
+#[test]
+fn scenario_without_targets_plans_a_straight_flight() {
+    // E = 0: nothing to hover over; start → end within the time budget.
+    let text = std::fs::read_to_string(fig3_path()).unwrap();
+    let at = text.find("[[targets]]").unwrap();
+    let solver = text.find("[solver]").unwrap();
+    let text = format!("{}{}", &text[..at], &text[solver..]);
+    let dir = tempfile::tempdir().unwrap();
+    let sc = dir.path().join("no-targets.toml");
+    std::fs::write(&sc, text).unwrap();
+    let r = run([
+        std::ffi::OsStr::new("plan"),
+        sc.as_os_str(),
+        "--out".as_ref(),
+        dir.path().as_os_str(),
+        "--scheme".as_ref(),
+        "heuristic".as_ref(),
+    ]);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    let plan = Plan::from_path(&dir.path().join("plan.json")).unwrap();
+    assert!(plan.targets.is_empty());
+    assert!(plan.slots.iter().all(|s| s.sensing_target.is_none()));
+    let r = run([
+        std::ffi::OsStr::new("evaluate"),
+        dir.path().join("plan.json").as_os_str(),
+        sc.as_os_str(),
+    ]);
+    assert_eq!(r.code, 0, "{}\n{}", r.stdout, r.stderr);
+}
