@@ -553,31 +553,17 @@ pub fn heuristic_trajectory(sc: &Scenario, via: Via) -> Result<Trajectory> {
     }
     // Positions from the legs' nodes (exact at every node, no drift).
     let mut positions = Vec::with_capacity(n_total);
-    let mut q = sc.mission.start;
-    let mut slot = 0;
     for (li, &(i, j)) in legs.iter().enumerate() {
-        q = nodes[i].p;
         let d = unit(nodes[i].p, nodes[j].p);
         let mut s = 0.0;
-        for (idx, &u) in speeds[li].iter().enumerate() {
+        for &u in &speeds[li] {
             positions.push([nodes[i].p[0] + d[0] * s, nodes[i].p[1] + d[1] * s]);
             s += u * dt;
-            if idx + 1 == speeds[li].len() {
-                q = nodes[j].p;
-            }
-            slot += 1;
-        }
-        if speeds[li].is_empty() {
-            q = nodes[j].p;
         }
         if let NodeKind::Target(e) = nodes[j].kind {
-            for _ in 0..hover[e].0 {
-                positions.push(nodes[j].p);
-                slot += 1;
-            }
+            positions.extend(std::iter::repeat_n(nodes[j].p, hover[e].0));
         }
     }
-    let _ = (q, slot);
     // Velocities consistent with the exact node positions (C8 holds exactly).
     for n in 0..n_total {
         let next = if n + 1 < n_total {
