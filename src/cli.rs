@@ -7,13 +7,13 @@ use std::time::Instant;
 use clap::{Parser, Subcommand, ValueEnum};
 
 use crate::error::{Error, Result};
-use crate::evaluate::{evaluate, finish_plan, Evaluation};
+use crate::evaluate::{evaluate, Evaluation};
 use crate::mission::{
     build_mission, export, export_all, load_mission, Autopilot, ExportFormat, Finish,
     MissionOptions,
 };
-use crate::optimize::heuristic::{heuristic_decision, Via};
-use crate::plan::{Iteration, Plan, SolveReport};
+use crate::plan::Plan;
+use crate::planner::{self, Progress};
 use crate::scenario::Scenario;
 
 /// Energy-aware trajectory and beamforming planner for UAV-enabled ISAC.
@@ -182,40 +182,17 @@ fn check(path: &Path) -> Result<()> {
 
 /// Plans one scheme and returns the plan (checked by the evaluator).
 pub fn plan_scheme(sc: &Scenario, scheme: Scheme) -> Result<Plan> {
-    let t0 = Instant::now();
-    let (mut plan, ev) = match scheme {
-        Scheme::Heuristic => {
-            let d = heuristic_decision(sc, Via::Targets)?;
-            let (mut plan, ev) = finish_plan(sc, "heuristic", &d)?;
-            plan.iterations = vec![Iteration {
-                objective_w: plan.average_power_w,
-                seconds: t0.elapsed().as_secs_f64(),
-                step: Some("heuristic (maximum-ratio beams)".into()),
-                accepted: Some(true),
-            }];
-            plan.report = Some(SolveReport {
-                notes: vec![
-                    "heuristic trajectory via the targets (shortest order), maximum-ratio beams scaled to meet every rate with a 1 % margin, c·R_d in sensing slots".into(),
-                ],
-                ..SolveReport::default()
-            });
-            (plan, ev)
-        }
-        other => {
-            return Err(Error::BadInput(format!(
-                "scheme {other:?} is not available in this build yet; use --scheme heuristic"
-            )))
-        }
-    };
-    if !ev.feasible() {
-        return Err(Error::Internal(format!(
-            "the {} plan is not feasible: {}",
-            plan.scheme,
-            plan.violations.join("; ")
-        )));
+    plan_scheme_with(sc, scheme, &|_: &str| {})
+}
+
+/// [`plan_scheme`] with a progress callback (one line per solver step).
+pub fn plan_scheme_with(sc: &Scenario, scheme: Scheme, progress: Progress) -> Result<Plan> {
+    match scheme {
+        Scheme::Heuristic => planner::plan_heuristic(sc, progress),
+        other => Err(Error::BadInput(format!(
+            "scheme {other:?} is not available in this build yet; use --scheme heuristic"
+        ))),
     }
-    plan.solve_seconds = t0.elapsed().as_secs_f64();
-    Ok(plan)
 }
 
 fn plan(
@@ -231,7 +208,13 @@ fn plan(
         path: out.to_path_buf(),
         source: e,
     })?;
-    let plan = plan_scheme(&sc, scheme)?;
+    let t0 = Instant::now();
+    let progress = |line: &str| {
+        if !quiet {
+            eprintln!("[{:6.1} s] {line}", t0.elapsed().as_secs_f64());
+        }
+    };
+    let plan = plan_scheme_with(&sc, scheme, &progress)?;
     let path = out.join("plan.json");
     plan.write(&path)?;
     if !quiet {

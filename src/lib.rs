@@ -13,6 +13,7 @@ pub mod mission;
 pub mod model;
 pub mod optimize;
 pub mod plan;
+pub mod planner;
 pub mod scenario;
 pub mod util;
 

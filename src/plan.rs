@@ -103,6 +103,10 @@ pub struct SolveReport {
     /// Smallest λ₁/Tr(W) over all slots and users of the last SDP (1 = rank one).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub rank_one_worst_ratio: Option<f64>,
+    /// The same over the solver's raw W before rank reduction (W carrying at
+    /// least 1 % of their slot's largest trace).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub raw_rank_one_worst_ratio: Option<f64>,
     /// Slots whose beamformers came from Gaussian randomisation.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub randomised_slots: Vec<usize>,

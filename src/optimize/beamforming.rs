@@ -34,8 +34,12 @@ pub struct P2Options {
     pub tau: Option<f64>,
     /// Largest number of SCA rounds.
     pub max_rounds: usize,
-    /// Stop when the objective changes by less than this, relative.
+    /// Stop when the transmit part of the objective changes by less than
+    /// this, relative (the propulsion part is constant in P2).
     pub rel_tol: f64,
+    /// Also stop when a round changes the objective by less than this (W);
+    /// the alternating optimisation sets it from its own tolerance.
+    pub min_gain_w: f64,
     pub settings: SolveSettings,
 }
 
@@ -45,6 +49,7 @@ impl Default for P2Options {
             tau: None,
             max_rounds: 30,
             rel_tol: 1e-6,
+            min_gain_w: 0.0,
             settings: SolveSettings::default(),
         }
     }
@@ -67,8 +72,13 @@ pub struct P2Result {
     /// The SDP's W_k[n].
     pub covariances: Vec<Vec<CMat>>,
     pub rounds: Vec<P2Round>,
-    /// min over slots and users of λ₁/Tr(W_k[n]) (users with Tr(W) > 0).
+    /// Worst rank-one ratio of the solution after rank reduction (see
+    /// `extract_beams`): 1 in slots without sensing, λ₁/Tr of the dropped
+    /// covariance in sensing slots.
     pub rank_one_worst_ratio: f64,
+    /// min over slots and users of λ₁/Tr(W_k[n]) of the solver's raw W
+    /// (W carrying at least [`BEAM_SHARE`] of their slot's largest trace).
+    pub raw_rank_one_worst_ratio: f64,
     /// Slots whose beams came from Gaussian randomisation.
     pub randomised_slots: Vec<usize>,
     pub n_psd_cones: usize,
@@ -334,7 +344,9 @@ pub fn build_p2(
     };
     let mut g_scaled: Vec<Vec<CMat>> = Vec::with_capacity(n);
     // The objective in units of the mean slot power unit, so Clarabel's
-    // absolute gap tolerance is small against it.
+    // absolute gap tolerance is small against it. (Measured on paper-fig3:
+    // measuring it in the communication slots' unit, or moving the sensing
+    // slots' bulk power into an offset row, makes Clarabel stall.)
     let units: Vec<f64> = (0..n).map(|slot| power_unit(sc, geo, slot)).collect();
     let obj_unit = units.iter().sum::<f64>() / n as f64;
     let tau = tau.unwrap_or(2.0 * sc.p_max_w() / n as f64) / obj_unit;
@@ -351,6 +363,7 @@ pub fn build_p2(
         let mut cands = Vec::new();
         let mut gs = Vec::new();
         for (ci, (e, g)) in geo.candidates[slot].iter().enumerate() {
+            let rd = &r_d / Complex64::new(omega, 0.0);
             let alpha = p.add_vars(1);
             let at = point.alpha[slot][ci];
             p.add_cost(&Affine::var(alpha, 1.0), tau * (1.0 - 2.0 * at));
@@ -361,12 +374,7 @@ pub fn build_p2(
                     p.push(b);
                 }
             }
-            p.push(c3_block(
-                &wt,
-                alpha,
-                &(&r_d / Complex64::new(omega, 0.0)),
-                c3 / omega,
-            ));
+            p.push(c3_block(&wt, alpha, &rd, c3 / omega));
             cands.push((*e, alpha, wt));
             gs.push(c(g));
         }
@@ -435,6 +443,11 @@ pub fn build_p2(
     (p, lay)
 }
 
+/// α of a candidate in a solution, clamped to [0, 1].
+pub fn alpha_value(alpha: usize, x: &[f64]) -> f64 {
+    x[alpha].clamp(0.0, 1.0)
+}
+
 /// ω_n, the power unit of slot n's variables: P_d where the slot may sense
 /// (its covariance is near R_d), else σ²·d_min²/β₀², the power that gives the
 /// nearest user an SNR of about one, so the scaled channel entries are ≤ 1.
@@ -484,6 +497,52 @@ pub fn sca_point_from_beams(
                 .map(|(e, _)| if sensing[i] == Some(*e) { 1.0 } else { 0.0 })
                 .collect()
         })
+        .collect();
+    ScaPoint { mu, phi, alpha }
+}
+
+/// W_k[n] = ω_n W'_k[n] of a solution.
+pub fn covariances_of(lay: &Layout, x: &[f64]) -> Vec<Vec<CMat>> {
+    lay.w
+        .iter()
+        .zip(&lay.unit)
+        .map(|(ws, u)| {
+            ws.iter()
+                .map(|w| w.value(x) * Complex64::new(*u, 0.0))
+                .collect()
+        })
+        .collect()
+}
+
+/// The SCA point of a solution: μ_k = SINR_k = Tr(W_k H̄_k)/φ̄_k and
+/// φ̄_k = 1 + Σ_{i≠k} Tr(W_i H̄_k) from the covariances, α from the solution.
+pub fn sca_point_from_covariances(
+    geo: &Geometry,
+    covs: &[Vec<CMat>],
+    lay: &Layout,
+    x: &[f64],
+) -> ScaPoint {
+    let mut mu = Vec::with_capacity(covs.len());
+    let mut phi = Vec::with_capacity(covs.len());
+    for (ws, hb) in covs.iter().zip(&geo.hbar) {
+        let gains: Vec<Vec<f64>> = hb
+            .iter()
+            .map(|h| ws.iter().map(|w| (w * h).trace().re.max(0.0)).collect())
+            .collect();
+        let mut m_n = Vec::with_capacity(hb.len());
+        let mut p_n = Vec::with_capacity(hb.len());
+        for (k, g) in gains.iter().enumerate() {
+            let f = 1.0 + g.iter().enumerate().filter(|(i, _)| *i != k).map(|(_, v)| v).sum::<f64>();
+            m_n.push(g[k] / f);
+            p_n.push(f);
+        }
+        mu.push(m_n);
+        phi.push(p_n);
+    }
+    let alpha = lay
+        .cand
+        .iter()
+        .map(|cs| cs.iter().map(|c| alpha_value(c.1, x)).collect())
         .collect();
     ScaPoint { mu, phi, alpha }
 }
@@ -559,27 +618,22 @@ pub fn solve_p2(sc: &Scenario, init: &Decision, opts: &P2Options) -> Result<P2Re
             seconds: tr.elapsed().as_secs_f64(),
             solver_iterations: sol.iterations,
         });
-        // Next SCA point: μ = tμ', φ̄ = sφ', α of this solution.
-        for slot in 0..n {
-            for kk in 0..sc.k() {
-                let (t, s) = aux_scales(point.mu[slot][kk], point.phi[slot][kk]);
-                point.mu[slot][kk] = (t * x[lay.mu[slot][kk]]).max(0.0);
-                point.phi[slot][kk] = (s * x[lay.phi[slot][kk]]).max(1.0);
-            }
-        }
-        point.alpha = lay
-            .cand
-            .iter()
-            .map(|cs| cs.iter().map(|c| x[c.1].clamp(0.0, 1.0)).collect())
-            .collect();
+        // Next SCA point: (μ, φ̄) recomputed from this solution's W (so that
+        // μφ̄ = Tr(W_k H̄_k) holds exactly and the bound of C2a is tight there),
+        // α of this solution.
+        let covs = covariances_of(&lay, x);
+        point = sca_point_from_covariances(&geo, &covs, &lay, x);
         let binary = point
             .alpha
             .iter()
             .flatten()
             .all(|a| *a < 1e-4 || *a > 1.0 - 1e-4);
         let n_psd = prob.n_psd_cones();
-        // The propulsion part is constant in P2: converge on the transmit part.
-        let converged = (prev_obj - tx).abs() <= opts.rel_tol * tx.abs().max(1e-300);
+        // The propulsion part is constant in P2: converge on the transmit part
+        // (relative), or stop once a round gains less than `min_gain_w`.
+        let change = (prev_obj - tx).abs();
+        let converged =
+            change <= opts.rel_tol * tx.abs().max(1e-300) || change <= opts.min_gain_w;
         prev_obj = tx;
         last = Some((sol.x, lay, n_psd));
         if converged && binary {
@@ -587,34 +641,27 @@ pub fn solve_p2(sc: &Scenario, init: &Decision, opts: &P2Options) -> Result<P2Re
         }
     }
     let (x, lay, n_psd) = last.ok_or_else(|| Error::Internal("P2 ran no round".into()))?;
-    let covariances: Vec<Vec<CMat>> = lay
-        .w
-        .iter()
-        .zip(&lay.unit)
-        .map(|(ws, u)| {
-            ws.iter()
-                .map(|w| w.value(&x) * Complex64::new(*u, 0.0))
-                .collect()
-        })
-        .collect();
+    let covariances = covariances_of(&lay, &x);
     let sensing: Vec<Option<usize>> = lay
         .cand
         .iter()
-        .map(|cs| cs.iter().filter(|c| x[c.1] > 0.5).map(|c| c.0).next())
+        .map(|cs| cs.iter().filter(|c| alpha_value(c.1, &x) > 0.5).map(|c| c.0).next())
         .collect();
-    let (beams, worst, randomised) = extract_beams(sc, &geo, &covariances);
+    let (beams, sensing_beams, worst, raw_worst, randomised) =
+        extract_beams(sc, &geo, &covariances, &sensing);
     let decision = Decision {
         positions: init.positions.clone(),
         velocities: init.velocities.clone(),
         sensing,
         beams,
-        sensing_beams: vec![None; n],
+        sensing_beams,
     };
     Ok(P2Result {
         decision,
         covariances,
         rounds,
         rank_one_worst_ratio: worst,
+        raw_rank_one_worst_ratio: raw_worst,
         randomised_slots: randomised,
         n_psd_cones: n_psd,
         seconds: t0.elapsed().as_secs_f64(),
@@ -641,35 +688,97 @@ pub fn principal_beam(w: &CMat) -> (CVec, f64) {
     (u * Complex64::new(lmax.sqrt(), 0.0), (lmax / tr).min(1.0))
 }
 
-/// Rank-one extraction per slot and user; slots whose worst ratio is below
-/// 0.999 get Gaussian randomisation (candidates w ~ CN(0, W) rescaled to the
-/// SDP's per-user power; the candidate with the best worst-user SINR
-/// relative to the SDP's is kept).
+/// A W_k[n] with less than this share of the slot's largest trace is left
+/// out of the raw rank-one ratio: it is the interior-point method's residue
+/// of a zero matrix (measured on paper-fig3: ~1e-3 of the slot's power, the
+/// far user's W in a slot where water-filling gives it nothing). Its beam is
+/// still the signal-preserving one, so C2 holds exactly as in the SDP.
+pub const BEAM_SHARE: f64 = 1e-2;
+
+/// Rank-one extraction per slot and user, returning (beams, sensing beams,
+/// worst ratio after rank reduction, worst raw ratio of the SDP's W,
+/// randomised slots).
+///
+/// Each user's beam is w̄_k = W_k h_k / √(h_kᴴ W_k h_k) (the rank reduction
+/// of Liu et al., IEEE TSP 2020, Thm. 1): |h_kᴴ w̄_k|² = h_kᴴ W_k h_k and
+/// w̄_k w̄_kᴴ ⪯ W_k, so every user keeps its SDP signal power, interference at
+/// every other user can only fall, and Tr(w̄w̄ᴴ) ≤ Tr(W): in a slot without
+/// sensing, {w̄_k w̄_kᴴ} is itself an optimal solution of the relaxation with
+/// rank one (C1, C2 hold as in the SDP). For a rank-one W it is √λ₁ u₁.
+/// The interior-point method returns the analytic centre of the optimal
+/// face, so its raw W can have higher rank where a rank-one optimum exists;
+/// the raw ratio is reported too.
+///
+/// In a sensing slot the covariance the beams drop, R = Σ_k (W_k − w̄_k w̄_kᴴ)
+/// ⪰ 0, is needed for C3/C4; its principal component becomes the slot's
+/// dedicated sensing beam, and that slot's ratio is λ₁(R)/Tr(R) (1 when R
+/// carries less than [`BEAM_SHARE`] of the slot's power). A slot whose ratio
+/// is below 0.999 gets Gaussian randomisation (candidates w ~ CN(0, W)
+/// rescaled to the SDP's per-user power; the one with the best worst-user
+/// SINR relative to the SDP's is kept).
+#[allow(clippy::type_complexity)]
 fn extract_beams(
     sc: &Scenario,
     geo: &Geometry,
     cov: &[Vec<CMat>],
-) -> (Vec<Vec<CVec>>, f64, Vec<usize>) {
+    sensing: &[Option<usize>],
+) -> (Vec<Vec<CVec>>, Vec<Option<CVec>>, f64, f64, Vec<usize>) {
     let mut worst = 1.0f64;
+    let mut raw_worst = 1.0f64;
     let mut randomised = Vec::new();
     let mut beams = Vec::with_capacity(cov.len());
+    let mut sensing_beams = Vec::with_capacity(cov.len());
     let mut rng = Lcg(0x5eed_1234_abcd_ef01);
     for (n, ws) in cov.iter().enumerate() {
-        let mut slot_worst = 1.0f64;
-        let mut b = Vec::with_capacity(ws.len());
-        for w in ws {
-            let (v, ratio) = principal_beam(w);
-            slot_worst = slot_worst.min(ratio);
-            b.push(v);
+        let traces: Vec<f64> = ws.iter().map(|w| w.trace().re).collect();
+        let total: f64 = traces.iter().sum();
+        let tmax = traces.iter().cloned().fold(0.0f64, f64::max);
+        for (k, w) in ws.iter().enumerate() {
+            if traces[k] >= BEAM_SHARE * tmax && traces[k] > 0.0 {
+                raw_worst = raw_worst.min(principal_beam(w).1);
+            }
         }
-        worst = worst.min(slot_worst);
-        if slot_worst < 0.999 {
+        let mut b: Vec<CVec> = ws
+            .iter()
+            .zip(&geo.h[n])
+            .map(|(w, h)| signal_preserving_beam(w, h))
+            .collect();
+        let mut slot_ratio = 1.0f64;
+        let mut sb = None;
+        if sensing[n].is_some() {
+            let mut res: CMat = ws.iter().fold(CMat::zeros(sc.m(), sc.m()), |acc, w| acc + w);
+            for v in &b {
+                res -= v * v.adjoint();
+            }
+            let (v, ratio) = principal_beam(&res);
+            if res.trace().re >= BEAM_SHARE * total {
+                slot_ratio = ratio;
+            }
+            if v.norm_squared() > 0.0 {
+                sb = Some(v);
+            }
+        }
+        worst = worst.min(slot_ratio);
+        if slot_ratio < 0.999 {
             randomised.push(n + 1);
             b = randomise_slot(sc, &geo.h[n], ws, &mut rng).unwrap_or(b);
+            sb = None;
         }
         beams.push(b);
+        sensing_beams.push(sb);
     }
-    (beams, worst, randomised)
+    (beams, sensing_beams, worst, raw_worst, randomised)
+}
+
+/// w̄ = W h / √(hᴴ W h) (0 when hᴴ W h = 0): the rank-one beam with the same
+/// signal power at h and w̄ w̄ᴴ ⪯ W.
+pub fn signal_preserving_beam(w: &CMat, h: &CVec) -> CVec {
+    let wh = w * h;
+    let g = h.dotc(&wh).re;
+    if g <= 0.0 || !g.is_finite() {
+        return CVec::zeros(h.len());
+    }
+    wh * Complex64::new(1.0 / g.sqrt(), 0.0)
 }
 
 fn randomise_slot(sc: &Scenario, h: &[CVec], ws: &[CMat], rng: &mut Lcg) -> Option<Vec<CVec>> {

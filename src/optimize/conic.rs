@@ -316,6 +316,24 @@ impl Default for SolveSettings {
     }
 }
 
+extern "C" {
+    /// OpenBLAS's run-time thread setting (libopenblas, linked through openblas-src).
+    fn openblas_set_num_threads(num_threads: std::os::raw::c_int);
+}
+
+/// Runs OpenBLAS on one thread, once per process. Measured here: the PSD
+/// cones' 12×12 BLAS calls are no faster on two threads, and a threaded
+/// OpenBLAS on a loaded 2-core machine made Clarabel's P2 end in
+/// NumericalError where one thread solves it (the reductions change order).
+fn single_threaded_blas() {
+    static ONCE: std::sync::Once = std::sync::Once::new();
+    ONCE.call_once(|| {
+        // SAFETY: a plain setter of libopenblas with no preconditions; called
+        // once, before any BLAS call of this process's solves.
+        unsafe { openblas_set_num_threads(1) }
+    });
+}
+
 impl ConicProblem {
     pub fn new() -> ConicProblem {
         ConicProblem::default()
@@ -424,6 +442,7 @@ impl ConicProblem {
 
     /// Solves and returns whatever status Clarabel reached.
     pub fn solve_any(&self, settings: &SolveSettings) -> Result<ConicSolution> {
+        single_threaded_blas();
         if std::env::var_os("ISAC_CLARABEL_VERBOSE").is_some() {
             self.print_stats();
         }
