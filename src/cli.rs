@@ -69,6 +69,10 @@ pub enum Command {
         /// Autopilot flavour of the --export files.
         #[arg(long, value_enum, default_value = "ardupilot")]
         autopilot: Autopilot,
+        /// Also draw the plan into --out: plan-trajectory, plan-speed-power
+        /// and plan-transmit-power, each .svg and .png.
+        #[arg(long)]
+        plots: bool,
     },
     /// Write a plan's mission as a QGroundControl .plan, a QGC WPL 110 file,
     /// or the MISSION_ITEM_INT items as JSON.
@@ -99,6 +103,33 @@ pub enum Command {
         /// The scenario it was made for.
         scenario: PathBuf,
     },
+    /// The paper's Figure 3 (a)–(c) as SVG + PNG + CSV: trajectories, speed
+    /// versus time, average power versus the sensing SNR threshold.
+    Figures {
+        /// The scenario file.
+        scenario: PathBuf,
+        /// Output directory (created if missing); the sweep's plans go to DIR/sweep/.
+        #[arg(long)]
+        out: PathBuf,
+        /// Sweep of (c) in dB, both ends included: every target's snr_min_db
+        /// is set to each value in turn.
+        #[arg(
+            long,
+            value_name = "FROM:TO:STEP",
+            default_value = "0:12:2",
+            allow_hyphen_values = true
+        )]
+        snr_db: crate::figures::sweep::SnrSweep,
+        /// Schemes to draw, comma-separated (proposed, baseline1, baseline2,
+        /// heuristic); default the paper's three.
+        #[arg(
+            long,
+            value_enum,
+            value_delimiter = ',',
+            default_value = "proposed,baseline1,baseline2"
+        )]
+        schemes: Vec<Scheme>,
+    },
 }
 
 /// Runs one command.
@@ -111,12 +142,14 @@ pub fn run(cli: &Cli) -> Result<()> {
             scheme,
             export,
             autopilot,
+            plots,
         } => plan(
             scenario,
             out,
             *scheme,
             export.as_deref(),
             *autopilot,
+            *plots,
             cli.quiet,
         ),
         Command::Export {
@@ -136,6 +169,12 @@ pub fn run(cli: &Cli) -> Result<()> {
             cli.quiet,
         ),
         Command::Evaluate { plan, scenario } => evaluate_cmd(plan, scenario),
+        Command::Figures {
+            scenario,
+            out,
+            snr_db,
+            schemes,
+        } => crate::cmd_figures::figures(scenario, out, snr_db, schemes, cli.quiet),
     }
 }
 
@@ -224,6 +263,7 @@ fn plan(
     scheme: Scheme,
     export: Option<&Path>,
     autopilot: Autopilot,
+    plots: bool,
     quiet: bool,
 ) -> Result<()> {
     let sc = Scenario::from_path(scenario)?;
@@ -237,6 +277,9 @@ fn plan(
     if !quiet {
         print_summary(&plan);
         println!("wrote {}", path.display());
+    }
+    if plots {
+        crate::cmd_figures::plan_plots(&sc, &plan, out, "plan", quiet)?;
     }
     if let Some(dir) = export {
         std::fs::create_dir_all(dir).map_err(|e| Error::Io {

@@ -4,10 +4,14 @@
 //!
 //! Data flows one way: [`scenario`] → [`model`] → [`optimize`] → [`plan`] →
 //! [`mission`] → [`link`]. A module uses what is upstream of it, never downstream.
+//! [`figures`] draws plans (downstream of [`plan`]); [`cli`] and
+//! [`cmd_figures`] are the orchestrators that may use everything.
 
 pub mod cli;
+pub mod cmd_figures;
 pub mod error;
 pub mod evaluate;
+pub mod figures;
 pub mod link;
 pub mod mission;
 pub mod model;

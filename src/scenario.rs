@@ -452,6 +452,28 @@ impl Scenario {
     pub fn target_index(&self, name: &str) -> Option<usize> {
         self.targets.iter().position(|t| t.name == name)
     }
+
+    /// A copy with no sensing targets (E = 0): C4–C7 vanish and only the
+    /// users' rates (C2) remain, the "no sensing requirement" trajectory of
+    /// the paper's Fig. 3(a). Validation accepts E = 0 (`targets` may be empty).
+    pub fn without_targets(&self) -> Scenario {
+        Scenario {
+            targets: Vec::new(),
+            ..self.clone()
+        }
+    }
+
+    /// A copy with every target's SNR_e^th (C4) set to `db` dB, the x axis
+    /// of the paper's Fig. 3(c). The threshold is stored per target
+    /// (`targets[e].snr_min_db`); all of them take the one value.
+    /// `db` must be finite, as validation requires of `snr_min_db`.
+    pub fn with_snr_threshold_db(&self, db: f64) -> Scenario {
+        let mut sc = self.clone();
+        for t in &mut sc.targets {
+            t.snr_min_db = db;
+        }
+        sc
+    }
 }
 
 fn line_col(text: &str, offset: usize) -> (usize, usize) {
@@ -549,5 +571,38 @@ fn point(key: &str, p: [f64; 2]) -> Result<(), (String, String)> {
             key.into(),
             format!("{p:?} is not a finite position within 1000 km of the origin"),
         ))
+    }
+}
+
+#[cfg(test)]
+mod variant_tests {
+    use super::*;
+
+    fn fig3() -> Scenario {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("missions/paper-fig3.toml");
+        Scenario::from_path(&path).expect("paper-fig3 is valid")
+    }
+
+    #[test]
+    fn without_targets_keeps_everything_else_and_validates() {
+        let sc = fig3();
+        let bare = sc.without_targets();
+        // paper-fig3 has E = 2 targets; the copy has E = 0, the same K = 2 users.
+        assert_eq!((sc.e(), bare.e()), (2, 0));
+        assert_eq!(bare.users, sc.users);
+        assert_eq!(bare.mission, sc.mission);
+        // E = 0 passes the same validation as a file without [[targets]].
+        assert_eq!(bare.validate(), Ok(()));
+    }
+
+    #[test]
+    fn snr_threshold_is_set_on_every_target() {
+        let sc = fig3().with_snr_threshold_db(8.0);
+        // Both targets t1, t2 now require 8 dB (10^0.8 = 6.3096 linear).
+        let th: Vec<f64> = sc.targets.iter().map(|t| t.snr_min_db).collect();
+        assert_eq!(th, vec![8.0, 8.0]);
+        assert!((sc.snr_threshold(1) - 6.309_573_444_801_933).abs() < 1e-12);
+        // The file's own value (0 dB) gives back an equal scenario.
+        assert_eq!(fig3().with_snr_threshold_db(0.0), fig3());
     }
 }
