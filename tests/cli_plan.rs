@@ -2,40 +2,13 @@
 //! for paper-fig3 is written, accepted by `evaluate`, hovers where it senses,
 //! and the command line behaves (summary, -q, --help, bad flags).
 
-use std::path::{Path, PathBuf};
-use std::process::Command;
+use std::path::Path;
 
 use isac_planner::plan::Plan;
 use isac_planner::scenario::Scenario;
 
-const BIN: &str = env!("CARGO_BIN_EXE_isac-planner");
-
-fn fig3_path() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("missions/paper-fig3.toml")
-}
-
-struct Run {
-    code: i32,
-    stdout: String,
-    stderr: String,
-}
-
-fn run<I, S>(args: I) -> Run
-where
-    I: IntoIterator<Item = S>,
-    S: AsRef<std::ffi::OsStr>,
-{
-    let out = Command::new(BIN)
-        .args(args)
-        .env_remove("RUST_LOG")
-        .output()
-        .expect("run isac-planner");
-    Run {
-        code: out.status.code().expect("exit code"),
-        stdout: String::from_utf8_lossy(&out.stdout).into_owned(),
-        stderr: String::from_utf8_lossy(&out.stderr).into_owned(),
-    }
-}
+mod common;
+use common::{fig3_path, run, Run};
 
 /// `plan paper-fig3 --out DIR --scheme heuristic [extra...]`.
 fn plan_fig3(out: &Path, extra: &[&str]) -> Run {
