@@ -486,4 +486,34 @@ mod tests {
         assert!((y0 - 84.0).abs() < 1e-9 && (y1 - 316.0).abs() < 1e-9);
         assert!(((x1 - x0) / 800.0 - (y1 - y0) / 400.0).abs() < 1e-12);
     }
+
+    #[test]
+    fn step_csv_has_a_row_per_slot_and_empty_cells_for_missing_series() {
+        // δt = 0.5 s, two slots: slot n spans [(n−1)·0.5, n·0.5].
+        let panel = StepPanel {
+            title: String::new(),
+            y_desc: String::new(),
+            dt: 0.5,
+            series: vec![
+                StepSeries {
+                    label: "proposed".into(),
+                    color: scheme_color(0),
+                    values: Ok(vec![10.25, 0.0]),
+                },
+                StepSeries {
+                    label: "baseline1".into(),
+                    color: scheme_color(1),
+                    values: Err("infeasible".into()),
+                },
+            ],
+            reference: None,
+            marked: None,
+            from_zero: true,
+        };
+        let text = String::from_utf8(super::super::csv_bytes(&step_csv(&panel)).unwrap()).unwrap();
+        assert_eq!(
+            text,
+            "n,t_start_s,t_end_s,proposed,baseline1\n1,0,0.5,10.25,\n2,0.5,1,0,\n"
+        );
+    }
 }

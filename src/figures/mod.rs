@@ -384,7 +384,7 @@ fn draw_mesh<'a, DB: DrawingBackend + 'a>(
         .label_style((FONT, 15))
         .axis_desc_style((FONT, 16))
         .bold_line_style(RGBColor(215, 215, 215))
-        .light_line_style(WHITE)
+        .max_light_lines(0)
         .draw()?;
     Ok(())
 }
