@@ -228,6 +228,9 @@ pub fn plan_scheme(sc: &Scenario, scheme: Scheme) -> Result<Plan> {
 pub fn plan_scheme_with(sc: &Scenario, scheme: Scheme, progress: Progress) -> Result<Plan> {
     match scheme {
         Scheme::Heuristic => planner::plan_heuristic(sc, progress),
+        Scheme::Proposed => planner::plan_proposed(sc, progress),
+        Scheme::Baseline1 => planner::plan_baseline1(sc, progress),
+        Scheme::Baseline2 => planner::plan_baseline2(sc, progress),
         other => Err(Error::BadInput(format!(
             "scheme {other:?} is not available in this build yet; use --scheme heuristic"
         ))),

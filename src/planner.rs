@@ -8,7 +8,11 @@ use std::time::Instant;
 use crate::error::{Error, Result};
 use crate::evaluate::{finish_plan, Decision, Evaluation};
 use crate::optimize::beamforming::{solve_p2, P2Options, P2Result};
-use crate::optimize::heuristic::{heuristic_decision, Via};
+use crate::model::power::min_power_speed;
+use crate::optimize::arcs::lengthen;
+use crate::optimize::heuristic::{heuristic_beams, heuristic_decision, heuristic_trajectory, Via};
+use crate::optimize::zero_forcing::zf_beams;
+use crate::optimize::trajectory::{solve_p4, P4Options};
 use crate::plan::{Iteration, Plan, SolveReport};
 use crate::scenario::Scenario;
 
@@ -23,6 +27,7 @@ pub fn p2_report(r: &P2Result) -> SolveReport {
         r.n_psd_cones,
         r.seconds
     )];
+    notes.extend(r.notes.iter().cloned());
     if r.raw_rank_one_worst_ratio < 0.999 {
         notes.push(format!(
             "the solver's raw W had rank-one ratio {:.4} (interior-point centre of the optimal face); the signal-preserving rank reduction w = W h/sqrt(h^H W h) keeps every user's signal, lowers interference and power, so the beams are an optimal rank-one solution of the relaxation",
@@ -106,6 +111,330 @@ pub fn plan_heuristic(sc: &Scenario, progress: Progress) -> Result<Plan> {
     });
     plan.iterations = iterations;
     plan.report = Some(report);
+    plan.solve_seconds = t0.elapsed().as_secs_f64();
+    Ok(plan)
+}
+
+/// Extra rate (relative) that P2 gives the users before P4, so that P4 has
+/// room to move the trajectory (see [`alternating_optimisation`]).
+pub const RATE_ROOM: f64 = 0.1;
+
+/// One alternating-optimisation run from an initial decision (Algorithm 1):
+/// P2 on the trajectory, then rounds of P4 (trust-region SCA) and P2 until
+/// the objective improves by less than `solver.tolerance` relative or
+/// `solver.max_iterations` rounds. Every recorded objective is the exact
+/// evaluator's, of a feasible plan, and the sequence is non-increasing: a
+/// P2 or P4 result that is worse than the current plan is not taken.
+pub fn alternating_optimisation(
+    sc: &Scenario,
+    init: &Decision,
+    label: &str,
+    progress: Progress,
+) -> Result<(Decision, Vec<Iteration>, SolveReport)> {
+    let t0 = Instant::now();
+    let tol = sc.solver.tolerance;
+    let mut iterations = Vec::new();
+    let (p0, _) = finish_checked(sc, label, init)?;
+    let mut best = init.clone();
+    let mut best_obj = p0.average_power_w;
+    iterations.push(Iteration {
+        objective_w: best_obj,
+        seconds: t0.elapsed().as_secs_f64(),
+        step: Some("initial point".into()),
+        accepted: Some(true),
+    });
+    progress(&format!("{label}: initial point {best_obj:.4} W"));
+    let mut report = SolveReport::default();
+    let p2_step = |d: &Decision,
+                       best: &mut Decision,
+                       best_obj: &mut f64,
+                       iterations: &mut Vec<Iteration>,
+                       report: &mut SolveReport,
+                       round: usize|
+     -> Result<()> {
+        let p2_opts = P2Options {
+            min_gain_w: 1e-6 * *best_obj,
+            ..P2Options::default()
+        };
+        let r = solve_p2(sc, d, &p2_opts)?;
+        let (plan, ev) = finish_plan(sc, label, &r.decision)?;
+        let ok = ev.feasible() && plan.average_power_w <= *best_obj;
+        progress(&format!(
+            "{label} round {round}: P2 {:.4} W ({} SCA rounds, {:.1} s) {}",
+            plan.average_power_w,
+            r.rounds.len(),
+            r.seconds,
+            if ok { "accepted" } else { "rejected" }
+        ));
+        iterations.push(Iteration {
+            objective_w: if ok { plan.average_power_w } else { *best_obj },
+            seconds: t0.elapsed().as_secs_f64(),
+            step: Some(format!(
+                "round {round}: P2 {}",
+                if ok {
+                    "accepted".to_string()
+                } else if !ev.feasible() {
+                    format!("rejected (infeasible: {})", plan.violations.join("; "))
+                } else {
+                    format!("rejected ({:.6} W is worse)", plan.average_power_w)
+                }
+            )),
+            accepted: Some(ok),
+        });
+        report
+            .solver_statuses
+            .extend(r.rounds.iter().map(|_| "Solved".to_string()));
+        if ok {
+            *best = r.decision.clone();
+            *best_obj = plan.average_power_w;
+            let rep = p2_report(&r);
+            report.rank_one_worst_ratio = rep.rank_one_worst_ratio;
+            report.raw_rank_one_worst_ratio = rep.raw_rank_one_worst_ratio;
+            report.randomised_slots = rep.randomised_slots;
+        }
+        Ok(())
+    };
+    p2_step(init, &mut best, &mut best_obj, &mut iterations, &mut report, 0)?;
+    let mut rounds = 0;
+    for round in 1..=sc.solver.max_iterations.max(1) as usize {
+        rounds = round;
+        let before = best_obj;
+        // P4 with fixed beams cannot lower any user's rate, and P2 leaves
+        // every rate exactly at its target: the trajectory would be frozen.
+        // So P4 starts from beams that P2 made for RATE_ROOM more rate
+        // (transmit power is ~1e-4 of the objective here); the P4 result is
+        // taken only if its exact objective beats the current plan.
+        let roomy = solve_p2(
+            sc,
+            &best,
+            &P2Options {
+                rate_scale: 1.0 + RATE_ROOM,
+                min_gain_w: 1e-6 * best_obj,
+                ..P2Options::default()
+            },
+        )
+        .map_err(|e| tracing::debug!("roomy P2 failed: {e}"))
+        .ok()
+        .and_then(|r| {
+            let (plan, ev) = finish_plan(sc, label, &r.decision).ok()?;
+            tracing::debug!(objective = plan.average_power_w, feasible = ev.feasible(), rates = ?plan.users.iter().map(|u| u.rate_bps_hz).collect::<Vec<_>>(), "roomy P2");
+            ev.feasible().then_some((r.decision, plan.average_power_w))
+        });
+        let (start, start_obj) = roomy.unwrap_or_else(|| (best.clone(), best_obj));
+        let r4 = solve_p4(sc, &start, start_obj, &P4Options::default())?;
+        let accepted = r4.steps.iter().filter(|s| s.accepted).count();
+        let better = r4.objective_w < best_obj;
+        progress(&format!(
+            "{label} round {round}: P4 {:.4} W ({} of {} steps accepted) {}",
+            r4.objective_w,
+            accepted,
+            r4.steps.len(),
+            if better { "accepted" } else { "rejected" }
+        ));
+        for s in &r4.steps {
+            tracing::debug!(rho = s.trust_radius_m, objective = ?s.objective_w, accepted = s.accepted, note = %s.note, "P4 step");
+            report.solver_statuses.push(if s.note.contains("status") {
+                s.note.clone()
+            } else {
+                "Solved".into()
+            });
+        }
+        iterations.push(Iteration {
+            objective_w: if better { r4.objective_w } else { best_obj },
+            seconds: t0.elapsed().as_secs_f64(),
+            step: Some(format!(
+                "round {round}: P4, {accepted} of {} trust-region steps accepted, {}",
+                r4.steps.len(),
+                if better { "accepted" } else { "no better: rejected" }
+            )),
+            accepted: Some(better),
+        });
+        if !better {
+            break;
+        }
+        best = r4.decision;
+        best_obj = r4.objective_w;
+        let d = best.clone();
+        p2_step(&d, &mut best, &mut best_obj, &mut iterations, &mut report, round)?;
+        if before - best_obj <= tol * best_obj {
+            break;
+        }
+    }
+    report.notes.push(format!(
+        "{label}: {rounds} AO round(s), {:.4} W, {:.1} s",
+        best_obj,
+        t0.elapsed().as_secs_f64()
+    ));
+    Ok((best, iterations, report))
+}
+
+/// The heuristic trajectory with every leg lengthened into an arc flown at
+/// up to `cruise` (optimize::arcs), with maximum-ratio beams; each arc bulges
+/// towards the user nearest to its chord's midpoint (keeps the rates up).
+pub fn arc_decision(sc: &Scenario, via: Via, cruise: f64) -> Result<Decision> {
+    let traj = heuristic_trajectory(sc, via)?;
+    let users: Vec<[f64; 2]> = sc.users.iter().map(|u| u.position).collect();
+    let side = |a: [f64; 2], b: [f64; 2]| {
+        let mid = [0.5 * (a[0] + b[0]), 0.5 * (a[1] + b[1])];
+        let near = users.iter().min_by(|p, q| {
+            let d = |u: &[f64; 2]| (u[0] - mid[0]).powi(2) + (u[1] - mid[1]).powi(2);
+            d(p).total_cmp(&d(q))
+        });
+        match near {
+            // Left of a→b when the cross product (b − a) × (u − a) is positive.
+            Some(u) => (b[0] - a[0]) * (u[1] - a[1]) - (b[1] - a[1]) * (u[0] - a[0]) >= 0.0,
+            None => true,
+        }
+    };
+    let long = lengthen(
+        &traj,
+        cruise,
+        sc.uav.a_max_mps2,
+        sc.dt(),
+        sc.mission.end,
+        &side,
+    );
+    let beams = heuristic_beams(sc, &long)?;
+    let n = long.positions.len();
+    Ok(Decision {
+        positions: long.positions,
+        velocities: long.velocities,
+        sensing: long.sensing,
+        beams,
+        sensing_beams: vec![None; n],
+    })
+}
+
+/// Algorithm 1's initial point (step 1, which the paper leaves open): the
+/// straight-leg heuristic and the same legs lengthened into arcs flown near
+/// the power-minimising speed; the one with the lower true objective.
+pub fn initial_point(sc: &Scenario, progress: Progress) -> Result<(Decision, String)> {
+    let straight = heuristic_decision(sc, Via::Targets)?;
+    let (ps, _) = finish_checked(sc, "initial", &straight)?;
+    let (v_star, _) = min_power_speed(&sc.uav.rotor, sc.uav.v_max_mps);
+    let arc = arc_decision(sc, Via::Targets, v_star)
+        .ok()
+        .and_then(|d| {
+            let (p, ev) = finish_plan(sc, "initial", &d).ok()?;
+            ev.feasible().then_some((d, p.average_power_w))
+        });
+    match arc {
+        Some((d, obj)) if obj < ps.average_power_w => {
+            progress(&format!(
+                "initial point: arcs near {v_star:.2} m/s ({obj:.4} W) beat straight legs ({:.4} W)",
+                ps.average_power_w
+            ));
+            Ok((d, format!("initial point: legs lengthened into arcs flown near {v_star:.2} m/s ({obj:.4} W; straight legs {:.4} W)", ps.average_power_w)))
+        }
+        other => {
+            let alt = other.map_or("not feasible".to_string(), |(_, o)| format!("{o:.4} W"));
+            progress(&format!(
+                "initial point: straight legs ({:.4} W; arcs {alt})",
+                ps.average_power_w
+            ));
+            Ok((straight, format!("initial point: straight legs ({:.4} W; arcs near {v_star:.2} m/s: {alt})", ps.average_power_w)))
+        }
+    }
+}
+
+/// The paper's proposed scheme (Algorithm 1) from the better initial point.
+pub fn plan_proposed(sc: &Scenario, progress: Progress) -> Result<Plan> {
+    let t0 = Instant::now();
+    let (init, note) = initial_point(sc, progress)?;
+    let (d, iterations, mut report) = alternating_optimisation(sc, &init, "proposed", progress)?;
+    let (mut plan, _) = finish_checked(sc, "proposed", &d)?;
+    report.notes.insert(
+        0,
+        "Algorithm 1: P2 (SDR, big-M, SCA) and P4 (trust-region SCA) alternated".into(),
+    );
+    report.notes.insert(1, note);
+    plan.iterations = iterations;
+    plan.report = Some(report);
+    plan.solve_seconds = t0.elapsed().as_secs_f64();
+    Ok(plan)
+}
+
+/// Baseline 1 (Section IV, erratum 10): the minimum-distance path through
+/// every user and every target, kept fixed as a polyline, flown with the
+/// heuristic's speed profile (trapezoids cut to each leg's length, the same
+/// speed on both sides of a user corner), with P2's beamformers and schedule.
+pub fn plan_baseline1(sc: &Scenario, progress: Progress) -> Result<Plan> {
+    let t0 = Instant::now();
+    let d = heuristic_decision(sc, Via::UsersAndTargets)?;
+    let (mrt, _) = finish_checked(sc, "baseline1", &d)?;
+    let mrt_w = mrt.average_power_w;
+    progress(&format!(
+        "baseline1: path via users and targets, maximum-ratio beams {mrt_w:.4} W"
+    ));
+    let (mut plan, mut report) = match solve_p2(sc, &d, &P2Options::default()) {
+        Ok(p2) => (finish_checked(sc, "baseline1", &p2.decision)?.0, p2_report(&p2)),
+        Err(Error::Solver(msg)) => {
+            // Reported, not hidden: the plan keeps the maximum-ratio beams.
+            progress(&format!("baseline1: {msg}; keeping maximum-ratio beams"));
+            let note = format!("P2 failed ({msg}); the beams are the heuristic's maximum-ratio beams");
+            (
+                mrt.clone(),
+                SolveReport {
+                    solver_statuses: vec![msg],
+                    notes: vec![note],
+                    ..SolveReport::default()
+                },
+            )
+        }
+        Err(e) => return Err(e),
+    };
+    report.notes.insert(0, "baseline 1: minimum-distance polyline through every user and target (fixed), heuristic speed profile, P2 beamformers and sensing schedule".into());
+    if plan.average_power_w > mrt.average_power_w {
+        plan = mrt;
+        report.notes.push("P2's beams were not better than maximum-ratio beams; kept those".into());
+    }
+    progress(&format!("baseline1: P2 {:.4} W", plan.average_power_w));
+    plan.iterations = vec![
+        Iteration {
+            objective_w: mrt_w,
+            seconds: 0.0,
+            step: Some("fixed path, maximum-ratio beams".into()),
+            accepted: Some(true),
+        },
+        Iteration {
+            objective_w: plan.average_power_w,
+            seconds: t0.elapsed().as_secs_f64(),
+            step: Some("P2".into()),
+            accepted: Some(true),
+        },
+    ];
+    plan.report = Some(report);
+    plan.solve_seconds = t0.elapsed().as_secs_f64();
+    Ok(plan)
+}
+
+/// Baseline 2 (Section IV), as read in the README: zero-forcing information
+/// beams with water-filling power allocation and one dedicated sensing beam
+/// (s sᴴ = R_d) in the sensing slots; every moving slot flown as close to
+/// v_max as C9 allows (legs lengthened into arcs at v_max between the rest
+/// points of the heuristic schedule; the evaluator keeps C9, so the ramps
+/// from and to rest stay).
+pub fn plan_baseline2(sc: &Scenario, progress: Progress) -> Result<Plan> {
+    let t0 = Instant::now();
+    let mut d = arc_decision(sc, Via::Targets, sc.uav.v_max_mps)?;
+    let (beams, sb) = zf_beams(sc, &d.positions, &d.sensing)?;
+    d.beams = beams;
+    d.sensing_beams = sb;
+    let (mut plan, _) = finish_checked(sc, "baseline2", &d)?;
+    progress(&format!(
+        "baseline2: arcs at v_max, zero-forcing beams {:.4} W",
+        plan.average_power_w
+    ));
+    plan.iterations = vec![Iteration {
+        objective_w: plan.average_power_w,
+        seconds: t0.elapsed().as_secs_f64(),
+        step: Some("arcs at v_max, zero-forcing + water-filling, dedicated sensing beam".into()),
+        accepted: Some(true),
+    }];
+    plan.report = Some(SolveReport {
+        notes: vec!["baseline 2: legs lengthened into arcs flown at up to v_max (C9 kept), zero-forcing information beams with water-filling power allocation, dedicated sensing beam s = sqrt(P_d/M) a0 in sensing slots".into()],
+        ..SolveReport::default()
+    });
     plan.solve_seconds = t0.elapsed().as_secs_f64();
     Ok(plan)
 }

@@ -37,6 +37,9 @@ pub struct P2Options {
     /// Stop when the transmit part of the objective changes by less than
     /// this, relative (the propulsion part is constant in P2).
     pub rel_tol: f64,
+    /// Every user's rate target is multiplied by this (1 = the scenario's);
+    /// the alternating optimisation asks for more so that P4 has room.
+    pub rate_scale: f64,
     /// Also stop when a round changes the objective by less than this (W);
     /// the alternating optimisation sets it from its own tolerance.
     pub min_gain_w: f64,
@@ -50,6 +53,7 @@ impl Default for P2Options {
             max_rounds: 30,
             rel_tol: 1e-6,
             min_gain_w: 0.0,
+            rate_scale: 1.0,
             settings: SolveSettings::default(),
         }
     }
@@ -83,6 +87,8 @@ pub struct P2Result {
     pub randomised_slots: Vec<usize>,
     pub n_psd_cones: usize,
     pub seconds: f64,
+    /// Solver statuses other than Solved and what was done about them.
+    pub notes: Vec<String>,
 }
 
 /// The SCA point (μᵗ, φ̄ᵗ, αᵗ) around which C2a and C11b are linearised.
@@ -321,12 +327,23 @@ impl crate::optimize::conic::SymAffine {
 }
 
 /// Builds P2 around the SCA point.
-#[allow(clippy::needless_range_loop)]
 pub fn build_p2(
     sc: &Scenario,
     geo: &Geometry,
     point: &ScaPoint,
     tau: Option<f64>,
+) -> (ConicProblem, Layout) {
+    build_p2_scaled(sc, geo, point, tau, 1.0)
+}
+
+/// [`build_p2`] with every user's rate target multiplied by `rate_scale`.
+#[allow(clippy::needless_range_loop)]
+pub fn build_p2_scaled(
+    sc: &Scenario,
+    geo: &Geometry,
+    point: &ScaPoint,
+    tau: Option<f64>,
+    rate_scale: f64,
 ) -> (ConicProblem, Layout) {
     let n = geo.hbar.len();
     let (k, m) = (sc.k(), sc.m());
@@ -420,7 +437,7 @@ pub fn build_p2(
         let r: Vec<usize> = lay.r.iter().map(|rs| rs[kk]).collect();
         p.push(c2c_sum_block(
             &r,
-            u.min_rate_bps_hz * (1.0 + RATE_MARGIN) + 1e-7,
+            u.min_rate_bps_hz * rate_scale * (1.0 + RATE_MARGIN) + 1e-7,
         ));
     }
     for (e, t) in sc.targets.iter().enumerate() {
@@ -589,15 +606,41 @@ pub fn solve_p2(sc: &Scenario, init: &Decision, opts: &P2Options) -> Result<P2Re
     let mut rounds = Vec::new();
     let mut last: Option<(Vec<f64>, Layout, usize)> = None;
     let mut prev_obj = f64::INFINITY;
+    let mut notes = Vec::new();
     for round in 0..opts.max_rounds {
         let tr = Instant::now();
-        let (prob, lay) = build_p2(sc, &geo, &point, opts.tau);
-        let sol = prob.solve(&format!("P2 round {}", round + 1), &opts.settings).map_err(|e| match e {
-            Error::Solver(msg) if msg.contains("PrimalInfeasible") => Error::Infeasible(format!(
-                "P2 has no feasible beamformers on this trajectory ({msg}): the rate and sensing requirements cannot be met together within P_max"
-            )),
-            other => other,
-        })?;
+        let (prob, lay) = build_p2_scaled(sc, &geo, &point, opts.tau, opts.rate_scale);
+        let what = format!("P2 round {}", round + 1);
+        let solved = prob.solve(&what, &opts.settings).or_else(|e| {
+            // Clarabel ends in NumericalError or AlmostSolved on some P2
+            // instances at 1e-7; one retry at 1e-6 (a status in the report).
+            if matches!(&e, Error::Solver(m) if !m.contains("Infeasible")) {
+                let relaxed = SolveSettings {
+                    tolerance: 1e-6,
+                    ..opts.settings.clone()
+                };
+                notes.push(format!("{e}; retried at tolerance 1e-6"));
+                prob.solve(&what, &relaxed)
+            } else {
+                Err(e)
+            }
+        });
+        let sol = match solved {
+            Ok(sol) => sol,
+            Err(Error::Solver(msg)) if msg.contains("PrimalInfeasible") => {
+                return Err(Error::Infeasible(format!(
+                    "P2 has no feasible beamformers on this trajectory ({msg}): the rate and sensing requirements cannot be met together within P_max"
+                )))
+            }
+            Err(e) if last.is_some() => {
+                // A later SCA round failed: the previous round's solution
+                // is feasible for the original problem (SCA keeps
+                // feasibility); keep it and say so.
+                notes.push(format!("{e}; kept round {round}'s solution"));
+                break;
+            }
+            Err(e) => return Err(e),
+        };
         let x = &sol.x;
         let tx: f64 = lay
             .w
@@ -665,6 +708,7 @@ pub fn solve_p2(sc: &Scenario, init: &Decision, opts: &P2Options) -> Result<P2Re
         randomised_slots: randomised,
         n_psd_cones: n_psd,
         seconds: t0.elapsed().as_secs_f64(),
+        notes,
     })
 }
 

@@ -108,6 +108,14 @@ pub fn log_block(r: Affine, u: Affine) -> Block {
     }
 }
 
+/// `x^a·y^(1−a) ≥ |z|`, x, y ≥ 0, in Clarabel's 3-D power cone.
+pub fn pow_block(x: Affine, y: Affine, z: Affine, a: f64) -> Block {
+    Block {
+        cone: SupportedConeT::PowerConeT(a),
+        slacks: vec![x, y, z],
+    }
+}
+
 /// `x² ≤ 2·y` for affine x, y, as the rotated cone ‖(x, y/2 − 1)‖ ≤ y/2 + 1
 /// (from (y/2+1)² − (y/2−1)² = 2y).
 pub fn square_le_block(x: Affine, y: &Affine) -> Block {
@@ -413,6 +421,7 @@ impl ConicProblem {
                 SupportedConeT::NonnegativeConeT(d) => ("nonneg", *d),
                 SupportedConeT::SecondOrderConeT(d) => ("soc", *d),
                 SupportedConeT::ExponentialConeT() => ("exp", 3),
+                SupportedConeT::PowerConeT(_) => ("pow", 3),
                 SupportedConeT::PSDTriangleConeT(d) => ("psd", d * (d + 1) / 2),
                 _ => ("other", 0),
             };

@@ -4,3 +4,6 @@
 pub mod beamforming;
 pub mod conic;
 pub mod heuristic;
+pub mod trajectory;
+pub mod arcs;
+pub mod zero_forcing;
