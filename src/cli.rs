@@ -293,6 +293,9 @@ pub fn print_summary(plan: &Plan) {
         "{} plan for {}: average power {:.3} W (propulsion {:.3} W, transmit {:.4} W), energy {:.1} J, solved in {:.2} s",
         plan.scheme, plan.scenario, plan.average_power_w, plan.propulsion_power_w, plan.transmit_power_w, plan.energy_j, plan.solve_seconds
     );
+    if let (Some(b), Some(g)) = (plan.lower_bound_w, plan.gap_to_bound) {
+        println!("  lower bound {b:.3} W: {:.2} % above it", 100.0 * g);
+    }
     for u in &plan.users {
         println!("  user {}: {:.4} bps/Hz", u.name, u.rate_bps_hz);
     }
@@ -326,6 +329,11 @@ fn print_evaluation(plan: &Plan, ev: &Evaluation) {
     println!(
         "{} plan for {}: average power {:.6} W (propulsion {:.6} W, transmit {:.6} W), energy {:.3} J",
         plan.scheme, plan.scenario, f.average_power_w, f.propulsion_power_w, f.transmit_power_w, f.energy_j
+    );
+    println!(
+        "  lower bound {:.6} W: {:.4} % above it",
+        f.lower_bound_w,
+        100.0 * f.gap_to_bound
     );
     for (u, r) in plan.users.iter().zip(&f.rates_bps_hz) {
         println!("  user {}: {:.6} bps/Hz", u.name, r);

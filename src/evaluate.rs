@@ -9,6 +9,7 @@ use std::fmt;
 
 use num_complex::Complex64;
 
+use crate::bound::{gap_to_bound, lower_bound, SLACK};
 use crate::error::{Error, Result};
 use crate::model::channel::{rate, sinr, user_channel};
 use crate::model::power::propulsion_power;
@@ -19,6 +20,10 @@ use crate::scenario::{lin_to_db, Scenario};
 
 /// Relative tolerance of every constraint check and figure comparison.
 pub const REL_TOL: f64 = 1e-6;
+
+// The lower bound holds for plans feasible to within its SLACK; the evaluator
+// must not accept more than that.
+const _: () = assert!(REL_TOL <= SLACK);
 
 /// The dB value written for a target that is never sensed (Γ = 0), which
 /// JSON cannot carry as −∞.
@@ -56,6 +61,10 @@ pub struct Figures {
     pub snr: Vec<f64>,
     /// Sensing slots per target (1-based).
     pub sensing_slots: Vec<Vec<usize>>,
+    /// The scenario's certified lower bound on average power (`crate::bound`).
+    pub lower_bound_w: f64,
+    /// (average_power_w − lower_bound_w) / lower_bound_w.
+    pub gap_to_bound: f64,
 }
 
 impl Figures {
@@ -460,6 +469,7 @@ pub fn evaluate(plan: &Plan, sc: &Scenario) -> Result<Evaluation> {
     let total_tx: f64 = slot_tx.iter().sum::<f64>() / n_slots as f64;
     let total_prop: f64 = slot_prop.iter().sum::<f64>() / n_slots as f64;
     let avg = total_tx + total_prop;
+    let bound = lower_bound(sc).lower_bound_w;
     let figures = Figures {
         average_power_w: avg,
         propulsion_power_w: total_prop,
@@ -470,6 +480,8 @@ pub fn evaluate(plan: &Plan, sc: &Scenario) -> Result<Evaluation> {
         rates_bps_hz: rates,
         snr,
         sensing_slots,
+        lower_bound_w: bound,
+        gap_to_bound: gap_to_bound(avg, bound),
     };
     let mismatches = compare_figures(plan, sc, &figures, &v);
     Ok(Evaluation {
@@ -514,6 +526,13 @@ fn compare_figures(
         f.transmit_power_w,
     );
     cmp_into(&mut out, "energy_j".into(), plan.energy_j, f.energy_j);
+    // Optional when read (not in plan-format.md), checked when stated.
+    if let Some(b) = plan.lower_bound_w {
+        cmp_into(&mut out, "lower_bound_w".into(), b, f.lower_bound_w);
+    }
+    if let Some(g) = plan.gap_to_bound {
+        cmp_into(&mut out, "gap_to_bound".into(), g, f.gap_to_bound);
+    }
     for (i, s) in plan.slots.iter().enumerate() {
         cmp_into(
             &mut out,
@@ -688,6 +707,8 @@ pub fn finish_plan(sc: &Scenario, scheme: &str, d: &Decision) -> Result<(Plan, E
         propulsion_power_w: 0.0,
         transmit_power_w: 0.0,
         energy_j: 0.0,
+        lower_bound_w: None,
+        gap_to_bound: None,
         feasible: false,
         violations: vec![],
         solve_seconds: 0.0,
@@ -703,6 +724,8 @@ pub fn finish_plan(sc: &Scenario, scheme: &str, d: &Decision) -> Result<(Plan, E
     plan.propulsion_power_w = f.propulsion_power_w;
     plan.transmit_power_w = f.transmit_power_w;
     plan.energy_j = f.energy_j;
+    plan.lower_bound_w = Some(f.lower_bound_w);
+    plan.gap_to_bound = Some(f.gap_to_bound);
     plan.feasible = ev.feasible();
     plan.violations = ev.violations.iter().map(|v| v.to_string()).collect();
     for (i, s) in plan.slots.iter_mut().enumerate() {

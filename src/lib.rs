@@ -2,9 +2,10 @@
 //! integrated sensing and communication (ISAC), from the optimiser to the
 //! MAVLink mission on the vehicle.
 //!
-//! Data flows one way: [`scenario`] → [`model`] → [`optimize`] → [`plan`] →
+//! Data flows one way: [`scenario`] → [`model`] → [`bound`] → [`optimize`] → [`plan`] →
 //! [`mission`] → [`link`]. A module uses what is upstream of it, never downstream.
 
+pub mod bound;
 pub mod cli;
 pub mod error;
 pub mod evaluate;

@@ -36,6 +36,14 @@ pub struct Plan {
     pub transmit_power_w: f64,
     /// average_power_w × T.
     pub energy_j: f64,
+    /// A proven lower bound on average_power_w for ANY feasible plan of the
+    /// scenario (`crate::bound`, proof in the README). Always written by this
+    /// tool; optional when read, since plan-format.md does not list it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub lower_bound_w: Option<f64>,
+    /// (average_power_w − lower_bound_w) / lower_bound_w, a fraction (0.01 = 1 % above the bound).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub gap_to_bound: Option<f64>,
     pub feasible: bool,
     pub violations: Vec<String>,
     pub solve_seconds: f64,

@@ -51,6 +51,8 @@ fn plan_from(start: [f64; 2], slot_s: f64, steps: &[([f64; 2], Option<&str>)]) -
         propulsion_power_w: 150.0,
         transmit_power_w: 0.01,
         energy_j: 150.0 * steps.len() as f64 * slot_s,
+        lower_bound_w: None,
+        gap_to_bound: None,
         feasible: true,
         violations: vec![],
         solve_seconds: 0.0,

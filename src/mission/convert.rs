@@ -905,6 +905,8 @@ pub(crate) mod tests {
             propulsion_power_w: 0.0,
             transmit_power_w: 0.0,
             energy_j: 0.0,
+            lower_bound_w: None,
+            gap_to_bound: None,
             feasible: true,
             violations: vec![],
             solve_seconds: 0.0,

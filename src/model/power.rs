@@ -9,11 +9,15 @@ use crate::scenario::Rotor;
 
 /// P(V) in W for horizontal speed V in m/s.
 pub fn propulsion_power(rotor: &Rotor, speed: f64) -> f64 {
+    blade_and_parasite_power(rotor, speed) + induced_power(rotor, speed)
+}
+
+/// The part of P(V) that rises with speed: blade profile power
+/// P_o (1 + 3V²/U_tip²) plus parasite power ½ r₀ ρ s A_r V³ (increasing in V ≥ 0).
+pub fn blade_and_parasite_power(rotor: &Rotor, speed: f64) -> f64 {
     let v = speed.abs();
     let u_tip = rotor.blade_angular_velocity_rps * rotor.rotor_radius_m;
-    let v0 = rotor.mean_induced_velocity_mps;
     let blade = rotor.blade_profile_power_w * (1.0 + 3.0 * v * v / (u_tip * u_tip));
-    let induced = rotor.induced_power_w * induced_factor(v, v0);
     let parasite = 0.5
         * rotor.fuselage_drag_ratio
         * rotor.air_density_kgpm3
@@ -22,7 +26,12 @@ pub fn propulsion_power(rotor: &Rotor, speed: f64) -> f64 {
         * v
         * v
         * v;
-    blade + induced + parasite
+    blade + parasite
+}
+
+/// The part of P(V) that falls with speed: induced power P_i·y(V) (decreasing in V ≥ 0).
+pub fn induced_power(rotor: &Rotor, speed: f64) -> f64 {
+    rotor.induced_power_w * induced_factor(speed.abs(), rotor.mean_induced_velocity_mps)
 }
 
 /// y(V) = (√(1 + V⁴/(4v₀⁴)) − V²/(2v₀²))^½: the induced-power factor, which is
