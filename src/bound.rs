@@ -989,6 +989,7 @@ pub fn gap_to_bound(average_power_w: f64, lower_bound_w: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::model::power::propulsion_power;
     use std::path::Path;
 
     fn fig3() -> Scenario {
@@ -1000,8 +1001,231 @@ mod tests {
     }
 
     #[test]
-    fn print_fig3() {
+    fn best_slot_snr_and_hover_slots_on_fig3() {
+        // Straight above, R = (1 + tol)·R_d: SNR = 1.1 × 4.66274 (the R_d value of
+        // model::sensing's test: ϑβ₀²·P_d·M/(16π H⁴ σ_e²) = 6e-6/1.28680e-6) = 5.12902.
+        let sc = fig3();
+        let s = best_slot_snr(&sc, 0);
+        assert!((s - 1.1 * 4.66274).abs() < 1e-4, "{s}");
+        // 0 dB = 1 ≤ 5.129: one slot each.
+        assert_eq!(lower_bound(&sc).hover_slots, vec![1, 1]);
+        // 10 dB = 10: ⌈10/5.129⌉ = 2; 7.1 dB = 5.1286 < 5.12902: still 1; 7.11 dB = 5.140: 2.
+        let mut sc2 = sc.clone();
+        for (db, want) in [(10.0, 2), (7.1, 1), (7.11, 2)] {
+            sc2.targets[0].snr_min_db = db;
+            assert_eq!(lower_bound(&sc2).hover_slots[0], want, "{db} dB");
+        }
+    }
+
+    #[test]
+    fn sensing_transmit_floor_is_one_minus_tol_times_pd() {
+        // Tr R ≥ P_d − tol·P_d = 0.9 W in each of the 2 sensing slots: 1.8 W / 55 slots.
         let b = lower_bound(&fig3());
-        println!("{b}\n{b:?}");
+        assert!(
+            (b.sensing_transmit_w - 1.8 / 55.0).abs() < 1e-8,
+            "{}",
+            b.sensing_transmit_w
+        );
+        // 6.902 dB = 4.9 still fits one slot (≤ 5.129), but needs Tr R ≥ 4.9/4.66274 =
+        // 1.05088 W > 0.9 W there: (1.05088 + 0.9)/55.
+        let mut sc = fig3();
+        sc.targets[0].snr_min_db = 10.0 * 4.9f64.log10();
+        let b = lower_bound(&sc);
+        assert_eq!(b.hover_slots, vec![1, 1]);
+        let want = (4.9 / 4.66274 + 0.9) / 55.0;
+        assert!(
+            (b.sensing_transmit_w - want).abs() < 2e-7,
+            "{}",
+            b.sensing_transmit_w
+        );
+        // 30 dB = 1000 needs ⌈1000/5.129⌉ = 195 slots > max_sensing_slots = 5.
+        let mut sc = fig3();
+        sc.targets[0].snr_min_db = 30.0;
+        let b = lower_bound(&sc);
+        assert!(
+            b.infeasible.as_deref().is_some_and(|r| r.contains("t1")),
+            "{b}"
+        );
+    }
+
+    #[test]
+    fn water_filling_hand_values() {
+        // Equal gains: N(2^R − 1)/g = 3·(2 − 1)/4 = 0.75 for R = 1 bit per slot.
+        assert!((water_filling_power(&[4.0; 3], 3.0) - 0.75).abs() < 1e-12);
+        // Gains 1 and 1/4, 1 bit: μ = 2 fills only the first: p = 2 − 1 = 1.
+        assert!((water_filling_power(&[0.25, 1.0], 1.0) - 1.0).abs() < 1e-12);
+        // 4 bits: μ = 8, p = (8 − 1) + (8 − 4) = 11; log2 8 + log2 2 = 4.
+        assert!((water_filling_power(&[1.0, 0.25], 4.0) - 11.0).abs() < 1e-9);
+        assert_eq!(water_filling_power(&[1.0], 0.0), 0.0);
+        assert!(water_filling_power(&[0.0], 1.0).is_infinite());
+    }
+
+    #[test]
+    fn rate_transmit_is_the_closed_form_when_the_user_is_always_reachable() {
+        // Start = end = the user's position: every slot can be straight above it,
+        // ‖h‖²/σ² = β₀²M/(H²σ²) = 1e-6·6/(1600·1e-14) = 3.75e5 per W.
+        // Per user (2^R − 1)/g = 1/3.75e5 W per slot, 2 users: 5.3333e-6 W.
+        let mut sc = fig3();
+        sc.targets.clear();
+        sc.mission.start = [150.0, 220.0];
+        sc.mission.end = [150.0, 220.0];
+        sc.users[1].position = [150.0, 220.0];
+        let b = lower_bound(&sc);
+        // (R relaxed by the evaluator's tolerance to 1/(1 + 1e-6).)
+        let want = 2.0 * (2f64.powf(1.0 / (1.0 + SLACK)) - 1.0) / 3.75e5;
+        assert!(
+            (b.rate_transmit_w - want).abs() < 1e-12,
+            "{}",
+            b.rate_transmit_w
+        );
+        // On fig3 the first and last slots are far from the users: more than that.
+        assert!(lower_bound(&fig3()).rate_transmit_w > 2.0 / 3.75e5);
+    }
+
+    #[test]
+    fn dist_to_lens_cases() {
+        // Discs (0,0) r 10 and (15,0) r 10 meet in the lens around x = 7.5.
+        // (7.5, 0) is inside: 0. (-20, 0): nearest lens point is the lens tip (5, 0): 25.
+        assert_eq!(
+            dist_to_lens([7.5, 0.0], [0.0, 0.0], 10.0, [15.0, 0.0], 10.0),
+            0.0
+        );
+        let d = dist_to_lens([-20.0, 0.0], [0.0, 0.0], 10.0, [15.0, 0.0], 10.0);
+        assert!((d - 25.0).abs() < 1e-9, "{d}");
+        // (7.5, 30): nearest are the circle crossings (7.5, ±√(100 − 56.25)) = (7.5, 6.614): 23.386.
+        let d = dist_to_lens([7.5, 30.0], [0.0, 0.0], 10.0, [15.0, 0.0], 10.0);
+        assert!((d - (30.0 - 43.75f64.sqrt())).abs() < 1e-9, "{d}");
+    }
+
+    #[test]
+    fn tour_through_one_disc_is_the_exact_touching_path() {
+        // (0,0) → disc (10,10) r 5 → (20,0): best touch point (10,5), 2√125 = 22.3607.
+        // The centre-direction certificate alone gives 2√200 − 5·√2 = 21.213.
+        let (l, m) = min_tour_length([0.0, 0.0], [20.0, 0.0], &[([10.0, 10.0], 5.0)]);
+        assert_eq!(m, PathMethod::Permutations);
+        let exact = 2.0 * 125f64.sqrt();
+        assert!(l <= exact + 1e-12 && l > exact - 1e-6, "{l}");
+    }
+
+    #[test]
+    fn tour_on_fig3_between_turn_bound_and_centre_path() {
+        // Centre path 141.421 + 200 + 141.421 = 482.843 m; the two 45° turns
+        // save at most 5·2 sin(22.5°) = 3.827 m each: ≥ 475.19 m.
+        let sc = fig3();
+        let discs: Vec<_> = sc.targets.iter().map(|t| (t.position, 5.0)).collect();
+        let (l, _) = min_tour_length(sc.mission.start, sc.mission.end, &discs);
+        assert!(l > 475.19 && l < 482.843, "{l}");
+    }
+
+    #[test]
+    fn held_karp_and_spanning_tree_on_a_line() {
+        // Points x = 1..9 (radius 0) between 0 and 10: every order is ≥ 10, the
+        // sorted one is exactly 10 (Held–Karp, 9 points).
+        let pts: Vec<_> = (1..=9).map(|i| ([i as f64, 0.0], 0.0)).collect();
+        let (l, m) = min_tour_length([0.0, 0.0], [10.0, 0.0], &pts);
+        assert_eq!(m, PathMethod::HeldKarp);
+        assert!((l - 10.0).abs() < 1e-12, "{l}");
+        // 13 points x = 1..13, radius 0.25: MST = 14 edges of 1 − 0.5 (inner)
+        // and 1 − 0.25 (the two ends): 12·0.5 + 2·0.75 = 7.5.
+        let pts: Vec<_> = (1..=13).map(|i| ([i as f64, 0.0], 0.25)).collect();
+        let (l, m) = min_tour_length([0.0, 0.0], [14.0, 0.0], &pts);
+        assert_eq!(m, PathMethod::SpanningTree);
+        assert!((l - 7.5).abs() < 1e-12, "{l}");
+    }
+
+    #[test]
+    fn power_minorants_stay_below_p() {
+        let r = crate::model::power::paper_rotor();
+        let phi = step_hull(&r, 15.0, 4096, true);
+        for i in 0..=3000 {
+            let v = 15.0 * i as f64 / 3000.0;
+            assert!(phi.eval(v) <= propulsion_power(&r, v) + 1e-12, "φ({v})");
+        }
+        // Its minimum is just below P(10.21) = 126.14 W, and at 5 m/s it is
+        // the chord from P(0) = 168.6 W to the tangent point near 6.3 m/s:
+        // 142.66 W < P(5) = 143.73 W.
+        let (v, p) = phi.lowest();
+        assert!(
+            (v - 10.21).abs() < 0.05 && p <= 126.1387 && p > 126.12,
+            "{v} {p}"
+        );
+        assert!((phi.eval(5.0) - 142.658).abs() < 0.02, "{}", phi.eval(5.0));
+        // w(5, 0) = min_{V ≤ 5} P(V) = P(5) = 143.733 W (P falls up to v*).
+        let w5 = step_hull(&r, 5.0, 1 << 15, false).min_affine(0.0);
+        assert!(w5 <= 143.7332 && w5 > 143.72, "{w5}");
+    }
+
+    #[test]
+    fn ramp_counts_and_minimum_slots() {
+        // Δ = 5, v_max = 15: caps 5 and 10. A rest-to-rest leg of 5 slots has
+        // caps 5, 10, 15, 10, 5; of 4 slots 5, 10, 10, 5 (30 m per δt = 1 s).
+        let ramps = Ramps {
+            caps: vec![5.0, 10.0],
+            v_max: 15.0,
+        };
+        let leg = Leg {
+            left: Side::Rest,
+            right: Side::Rest,
+            min_len: 136.4,
+        };
+        assert_eq!(ramps.counts(&leg, 5), (vec![2, 2], 1));
+        assert_eq!(ramps.counts(&leg, 4), (vec![2, 2], 0));
+        assert_eq!(ramps.reach(&leg, 4), 30.0);
+        // 136.4 m: 30 m of ramps + 15 m per extra slot → 4 + ⌈106.4/15⌉ = 12.
+        assert_eq!(ramps.min_slots(&leg, 136.4, 100), 12);
+        let free = Leg {
+            left: Side::Free,
+            right: Side::Rest,
+            min_len: 0.0,
+        };
+        // One ramp: caps 15, 15, 10, 5 for 4 slots.
+        assert_eq!(ramps.counts(&free, 4), (vec![1, 1], 2));
+    }
+
+    #[test]
+    fn fig3_breakdown_hand_values() {
+        let b = lower_bound(&fig3());
+        assert!(b.infeasible.is_none(), "{b}");
+        // (a) hover: 2 × 168.6 W / 55.
+        assert!(
+            (b.hover_w - 2.0 * 168.6 / 55.0).abs() < 1e-9,
+            "{}",
+            b.hover_w
+        );
+        assert_eq!(b.flying_slots, 53);
+        assert_eq!(b.legs, 3);
+        // (c) time is loose (475 m / 53 slots = 8.97 m/s < v*): 53·P(v*)/55 = 121.5518 W,
+        // less the minorant's grid error.
+        assert!(
+            b.jensen_w <= 121.5518 && b.jensen_w > 121.545,
+            "{}",
+            b.jensen_w
+        );
+        // (d) three rest-to-rest legs, each with two slots capped at 5 m/s and two at
+        // 10 m/s: 53·P(v*) + 3·2·(P(5) + P(10) − 2P(v*)) = 6685.349 + 105.72 W → 123.4740 W / slot.
+        assert!(
+            b.ramps_w <= 123.4741 && b.ramps_w > 123.468,
+            "{}",
+            b.ramps_w
+        );
+        assert!((b.propulsion_w - (b.hover_w + b.ramps_w)).abs() < 1e-9);
+        // Total: 6.1309 + 123.4728 + 0.0327 = 129.636 W.
+        assert!((b.lower_bound_w - 129.636).abs() < 0.002, "{b}");
+    }
+
+    #[test]
+    fn too_short_a_mission_is_proven_infeasible() {
+        // 400 m of legs in 20 s cannot be flown at 15 m/s.
+        let mut sc = fig3();
+        sc.mission.duration_s = 20.0;
+        let b = lower_bound(&sc);
+        assert!(b.infeasible.is_some(), "{b}");
+        assert!(b.lower_bound_w.is_finite());
+    }
+
+    #[test]
+    fn gap_is_a_fraction_of_the_bound() {
+        // (101 − 100)/100 = 0.01.
+        assert!((gap_to_bound(101.0, 100.0) - 0.01).abs() < 1e-15);
     }
 }

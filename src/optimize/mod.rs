@@ -4,3 +4,6 @@
 pub mod beamforming;
 pub mod conic;
 pub mod heuristic;
+
+#[cfg(test)]
+mod bound_brute_force;

@@ -1,0 +1,108 @@
+//! The certified lower bound end to end: `plan` writes `lower_bound_w` and
+//! `gap_to_bound` into every plan and prints them, `evaluate` recomputes and
+//! checks them, and a plan without them (plan-format.md does not list them)
+//! is still accepted.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+const BIN: &str = env!("CARGO_BIN_EXE_isac-planner");
+
+fn fig3_path() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("missions/paper-fig3.toml")
+}
+
+fn run(args: &[&std::ffi::OsStr]) -> Output {
+    Command::new(BIN)
+        .args(args)
+        .env_remove("RUST_LOG")
+        .output()
+        .expect("run isac-planner")
+}
+
+fn plan_fig3(dir: &Path) -> (Output, serde_json::Value) {
+    let out = run(&[
+        "plan".as_ref(),
+        fig3_path().as_os_str(),
+        "--out".as_ref(),
+        dir.as_os_str(),
+        "--scheme".as_ref(),
+        "heuristic".as_ref(),
+    ]);
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = std::fs::read_to_string(dir.join("plan.json")).expect("plan.json");
+    (out, serde_json::from_str(&text).expect("json"))
+}
+
+fn evaluate(plan: &Path) -> Output {
+    run(&[
+        "evaluate".as_ref(),
+        plan.as_os_str(),
+        fig3_path().as_os_str(),
+    ])
+}
+
+#[test]
+fn plan_carries_the_bound_and_prints_it() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let (out, v) = plan_fig3(dir.path());
+    let avg = v["average_power_w"].as_f64().expect("average");
+    let bound = v["lower_bound_w"]
+        .as_f64()
+        .expect("lower_bound_w is written");
+    let gap = v["gap_to_bound"].as_f64().expect("gap_to_bound is written");
+    // README: bound 129.636 W under the heuristic's 129.851 W, gap 0.17 %.
+    assert!(bound <= avg, "{bound} > {avg}");
+    assert!((bound - 129.636).abs() < 0.002, "{bound}");
+    assert!((gap - (avg - bound) / bound).abs() < 1e-12, "{gap}");
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        stdout.contains("lower bound 129.636 W: 0.17 % above it"),
+        "{stdout}"
+    );
+    let ev = evaluate(&dir.path().join("plan.json"));
+    assert_eq!(ev.status.code(), Some(0));
+    assert!(String::from_utf8_lossy(&ev.stdout).contains("lower bound 129.63"));
+}
+
+#[test]
+fn evaluate_rejects_a_wrong_bound_and_accepts_none() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let (_, mut v) = plan_fig3(dir.path());
+    let path = dir.path().join("edited.json");
+
+    // A bound stated 1 W too high is a mismatched figure: exit 1.
+    let bound = v["lower_bound_w"].as_f64().expect("bound");
+    v["lower_bound_w"] = serde_json::json!(bound + 1.0);
+    std::fs::write(&path, serde_json::to_string(&v).expect("json")).expect("write");
+    let ev = evaluate(&path);
+    assert_eq!(ev.status.code(), Some(1));
+    let stdout = String::from_utf8_lossy(&ev.stdout);
+    assert!(stdout.contains("lower_bound_w: stated"), "{stdout}");
+
+    // So is a wrong gap.
+    v["lower_bound_w"] = serde_json::json!(bound);
+    v["gap_to_bound"] = serde_json::json!(0.5);
+    std::fs::write(&path, serde_json::to_string(&v).expect("json")).expect("write");
+    let ev = evaluate(&path);
+    assert_eq!(ev.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&ev.stdout).contains("gap_to_bound: stated"));
+
+    // A plan as plan-format.md lists it, without the two keys, is accepted.
+    let obj = v.as_object_mut().expect("object");
+    obj.remove("lower_bound_w");
+    obj.remove("gap_to_bound");
+    std::fs::write(&path, serde_json::to_string(&v).expect("json")).expect("write");
+    let ev = evaluate(&path);
+    assert_eq!(
+        ev.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&ev.stdout)
+    );
+}
