@@ -701,8 +701,17 @@ impl RampProblem {
     /// sits at a vertex: every leg at its minimum but one.
     fn value(&self, lambda: f64) -> f64 {
         let kappa = lambda * self.dt;
-        let w_caps: Vec<f64> = self.cap_hulls.iter().map(|h| h.min_affine(kappa)).collect();
-        let w_full = self.full_hull.min_affine(kappa);
+        let mut w_caps: Vec<f64> = self.cap_hulls.iter().map(|h| h.min_affine(kappa)).collect();
+        let mut w_full = self.full_hull.min_affine(kappa);
+        // w(c, κ) falls with c; the grid values of different caps might not, so
+        // take running minima (still below w: w(c_r) ≤ w(c_r′) for r′ ≤ r), which
+        // keeps every leg's cost concave in its length (the vertex argument).
+        for i in 1..w_caps.len() {
+            w_caps[i] = w_caps[i].min(w_caps[i - 1]);
+        }
+        if let Some(last) = w_caps.last() {
+            w_full = w_full.min(*last);
+        }
         let cost = |leg: &Leg, m: usize| -> f64 {
             let (cnt, full) = self.ramps.counts(leg, m);
             cnt.iter()

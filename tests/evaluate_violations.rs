@@ -339,9 +339,16 @@ fn c4_snr_too_low() {
     strict.targets[0].snr_min_db = 7.0;
     let ev = eval(&plan, &strict);
     assert_eq!(kinds(&ev), set(&["C4"]), "{:?}", ev.violations);
-    // Every figure still matches; only the plan's verdict is now wrong.
+    // Every figure of the slots still matches; the plan's verdict is now
+    // wrong, and so is its lower bound, which belongs to the scenario (7 dB
+    // needs Tr R ≥ 5.01/4.66 W in t1's slot).
+    let (bound, rest): (Vec<&String>, Vec<&String>) = ev
+        .mismatches
+        .iter()
+        .partition(|m| m.starts_with("lower_bound_w") || m.starts_with("gap_to_bound"));
+    assert_eq!(bound.len(), 2, "{bound:?}");
     assert_eq!(
-        ev.mismatches,
+        rest,
         [
             "feasible: stated true, recomputed false",
             "violations: 0 stated, 1 recomputed"
