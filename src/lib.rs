@@ -2,11 +2,12 @@
 //! integrated sensing and communication (ISAC), from the optimiser to the
 //! MAVLink mission on the vehicle.
 //!
-//! Data flows one way: [`scenario`] → [`model`] → [`optimize`] → [`plan`] →
+//! Data flows one way: [`scenario`] → [`model`] → [`bound`] → [`optimize`] → [`plan`] →
 //! [`mission`] → [`link`]. A module uses what is upstream of it, never downstream.
 //! [`figures`] draws plans (downstream of [`plan`]); [`cli`] and
 //! [`cmd_figures`] are the orchestrators that may use everything.
 
+pub mod bound;
 pub mod cli;
 pub mod cmd_figures;
 pub mod error;

@@ -1,9 +1,13 @@
 //! The optimiser: the heuristic initial plan, P2 (beamformers and sensing
-//! schedule) and P4 (trajectory and velocity) of the paper's Algorithm 1.
+//! schedule) and P4 (trajectory and velocity) of the paper's Algorithm 1,
+//! and the baselines' pieces (arcs, zero-forcing).
 
+pub mod arcs;
 pub mod beamforming;
 pub mod conic;
 pub mod heuristic;
 pub mod trajectory;
-pub mod arcs;
 pub mod zero_forcing;
+
+#[cfg(test)]
+mod bound_brute_force;
