@@ -7,12 +7,12 @@ use std::time::Instant;
 
 use crate::error::{Error, Result};
 use crate::evaluate::{finish_plan, Decision, Evaluation};
-use crate::optimize::beamforming::{solve_p2, P2Options, P2Result};
 use crate::model::power::min_power_speed;
 use crate::optimize::arcs::lengthen;
+use crate::optimize::beamforming::{solve_p2, P2Options, P2Result};
 use crate::optimize::heuristic::{heuristic_beams, heuristic_decision, heuristic_trajectory, Via};
-use crate::optimize::zero_forcing::zf_beams;
 use crate::optimize::trajectory::{solve_p4, P4Options};
+use crate::optimize::zero_forcing::zf_beams;
 use crate::plan::{Iteration, Plan, SolveReport};
 use crate::scenario::Scenario;
 
@@ -146,11 +146,11 @@ pub fn alternating_optimisation(
     progress(&format!("{label}: initial point {best_obj:.4} W"));
     let mut report = SolveReport::default();
     let p2_step = |d: &Decision,
-                       best: &mut Decision,
-                       best_obj: &mut f64,
-                       iterations: &mut Vec<Iteration>,
-                       report: &mut SolveReport,
-                       round: usize|
+                   best: &mut Decision,
+                   best_obj: &mut f64,
+                   iterations: &mut Vec<Iteration>,
+                   report: &mut SolveReport,
+                   round: usize|
      -> Result<()> {
         let p2_opts = P2Options {
             min_gain_w: 1e-6 * *best_obj,
@@ -194,7 +194,14 @@ pub fn alternating_optimisation(
         }
         Ok(())
     };
-    p2_step(init, &mut best, &mut best_obj, &mut iterations, &mut report, 0)?;
+    p2_step(
+        init,
+        &mut best,
+        &mut best_obj,
+        &mut iterations,
+        &mut report,
+        0,
+    )?;
     let mut rounds = 0;
     for round in 1..=sc.solver.max_iterations.max(1) as usize {
         rounds = round;
@@ -209,7 +216,8 @@ pub fn alternating_optimisation(
             &best,
             &P2Options {
                 rate_scale: 1.0 + RATE_ROOM,
-                min_gain_w: 1e-6 * best_obj,
+                // Only P4's starting point: one SCA round is enough.
+                max_rounds: 1,
                 ..P2Options::default()
             },
         )
@@ -245,7 +253,11 @@ pub fn alternating_optimisation(
             step: Some(format!(
                 "round {round}: P4, {accepted} of {} trust-region steps accepted, {}",
                 r4.steps.len(),
-                if better { "accepted" } else { "no better: rejected" }
+                if better {
+                    "accepted"
+                } else {
+                    "no better: rejected"
+                }
             )),
             accepted: Some(better),
         });
@@ -255,7 +267,14 @@ pub fn alternating_optimisation(
         best = r4.decision;
         best_obj = r4.objective_w;
         let d = best.clone();
-        p2_step(&d, &mut best, &mut best_obj, &mut iterations, &mut report, round)?;
+        p2_step(
+            &d,
+            &mut best,
+            &mut best_obj,
+            &mut iterations,
+            &mut report,
+            round,
+        )?;
         if before - best_obj <= tol * best_obj {
             break;
         }
@@ -312,12 +331,10 @@ pub fn initial_point(sc: &Scenario, progress: Progress) -> Result<(Decision, Str
     let straight = heuristic_decision(sc, Via::Targets)?;
     let (ps, _) = finish_checked(sc, "initial", &straight)?;
     let (v_star, _) = min_power_speed(&sc.uav.rotor, sc.uav.v_max_mps);
-    let arc = arc_decision(sc, Via::Targets, v_star)
-        .ok()
-        .and_then(|d| {
-            let (p, ev) = finish_plan(sc, "initial", &d).ok()?;
-            ev.feasible().then_some((d, p.average_power_w))
-        });
+    let arc = arc_decision(sc, Via::Targets, v_star).ok().and_then(|d| {
+        let (p, ev) = finish_plan(sc, "initial", &d).ok()?;
+        ev.feasible().then_some((d, p.average_power_w))
+    });
     match arc {
         Some((d, obj)) if obj < ps.average_power_w => {
             progress(&format!(
@@ -332,7 +349,13 @@ pub fn initial_point(sc: &Scenario, progress: Progress) -> Result<(Decision, Str
                 "initial point: straight legs ({:.4} W; arcs {alt})",
                 ps.average_power_w
             ));
-            Ok((straight, format!("initial point: straight legs ({:.4} W; arcs near {v_star:.2} m/s: {alt})", ps.average_power_w)))
+            Ok((
+                straight,
+                format!(
+                    "initial point: straight legs ({:.4} W; arcs near {v_star:.2} m/s: {alt})",
+                    ps.average_power_w
+                ),
+            ))
         }
     }
 }
@@ -367,11 +390,15 @@ pub fn plan_baseline1(sc: &Scenario, progress: Progress) -> Result<Plan> {
         "baseline1: path via users and targets, maximum-ratio beams {mrt_w:.4} W"
     ));
     let (mut plan, mut report) = match solve_p2(sc, &d, &P2Options::default()) {
-        Ok(p2) => (finish_checked(sc, "baseline1", &p2.decision)?.0, p2_report(&p2)),
+        Ok(p2) => (
+            finish_checked(sc, "baseline1", &p2.decision)?.0,
+            p2_report(&p2),
+        ),
         Err(Error::Solver(msg)) => {
             // Reported, not hidden: the plan keeps the maximum-ratio beams.
             progress(&format!("baseline1: {msg}; keeping maximum-ratio beams"));
-            let note = format!("P2 failed ({msg}); the beams are the heuristic's maximum-ratio beams");
+            let note =
+                format!("P2 failed ({msg}); the beams are the heuristic's maximum-ratio beams");
             (
                 mrt.clone(),
                 SolveReport {
@@ -386,7 +413,9 @@ pub fn plan_baseline1(sc: &Scenario, progress: Progress) -> Result<Plan> {
     report.notes.insert(0, "baseline 1: minimum-distance polyline through every user and target (fixed), heuristic speed profile, P2 beamformers and sensing schedule".into());
     if plan.average_power_w > mrt.average_power_w {
         plan = mrt;
-        report.notes.push("P2's beams were not better than maximum-ratio beams; kept those".into());
+        report
+            .notes
+            .push("P2's beams were not better than maximum-ratio beams; kept those".into());
     }
     progress(&format!("baseline1: P2 {:.4} W", plan.average_power_w));
     plan.iterations = vec![

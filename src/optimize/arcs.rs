@@ -59,7 +59,10 @@ pub fn arc_point(a: [f64; 2], b: [f64; 2], phi: f64, left: bool, s: f64, length:
     let nrm = if left { [-e[1], e[0]] } else { [e[1], -e[0]] };
     let r = chord / (2.0 * phi.sin());
     let mid = [0.5 * (a[0] + b[0]), 0.5 * (a[1] + b[1])];
-    let c = [mid[0] - nrm[0] * r * phi.cos(), mid[1] - nrm[1] * r * phi.cos()];
+    let c = [
+        mid[0] - nrm[0] * r * phi.cos(),
+        mid[1] - nrm[1] * r * phi.cos(),
+    ];
     let start = (a[1] - c[1]).atan2(a[0] - c[0]);
     // Turning from a towards the apex c + r·n: right-hand (clockwise) when
     // the bulge is on the left.
@@ -179,7 +182,10 @@ mod tests {
         // m = 5, c = 10, dv = 3: min(10, 3(j+1), 3(5−j)) = 3, 6, 9, 6, 3.
         assert_eq!(ramp_profile(5, 10.0, 3.0), vec![3.0, 6.0, 9.0, 6.0, 3.0]);
         // m = 6, c = 4, dv = 3: 3, 4, 4, 4, 4, 3.
-        assert_eq!(ramp_profile(6, 4.0, 3.0), vec![3.0, 4.0, 4.0, 4.0, 4.0, 3.0]);
+        assert_eq!(
+            ramp_profile(6, 4.0, 3.0),
+            vec![3.0, 4.0, 4.0, 4.0, 4.0, 3.0]
+        );
     }
 
     #[test]
@@ -196,9 +202,15 @@ mod tests {
         // apex (1,1) at s = π/2, b at s = π.
         let pi = std::f64::consts::PI;
         let apex = arc_point([0.0, 0.0], [2.0, 0.0], pi / 2.0, true, pi / 2.0, pi);
-        assert!((apex[0] - 1.0).abs() < 1e-9 && (apex[1] - 1.0).abs() < 1e-9, "{apex:?}");
+        assert!(
+            (apex[0] - 1.0).abs() < 1e-9 && (apex[1] - 1.0).abs() < 1e-9,
+            "{apex:?}"
+        );
         let end = arc_point([0.0, 0.0], [2.0, 0.0], pi / 2.0, true, pi, pi);
-        assert!((end[0] - 2.0).abs() < 1e-9 && end[1].abs() < 1e-9, "{end:?}");
+        assert!(
+            (end[0] - 2.0).abs() < 1e-9 && end[1].abs() < 1e-9,
+            "{end:?}"
+        );
         let right = arc_point([0.0, 0.0], [2.0, 0.0], pi / 2.0, false, pi / 2.0, pi);
         assert!((right[1] + 1.0).abs() < 1e-9, "{right:?}");
     }

@@ -549,7 +549,12 @@ pub fn sca_point_from_covariances(
         let mut m_n = Vec::with_capacity(hb.len());
         let mut p_n = Vec::with_capacity(hb.len());
         for (k, g) in gains.iter().enumerate() {
-            let f = 1.0 + g.iter().enumerate().filter(|(i, _)| *i != k).map(|(_, v)| v).sum::<f64>();
+            let f = 1.0
+                + g.iter()
+                    .enumerate()
+                    .filter(|(i, _)| *i != k)
+                    .map(|(_, v)| v)
+                    .sum::<f64>();
             m_n.push(g[k] / f);
             p_n.push(f);
         }
@@ -611,20 +616,14 @@ pub fn solve_p2(sc: &Scenario, init: &Decision, opts: &P2Options) -> Result<P2Re
         let tr = Instant::now();
         let (prob, lay) = build_p2_scaled(sc, &geo, &point, opts.tau, opts.rate_scale);
         let what = format!("P2 round {}", round + 1);
-        let solved = prob.solve(&what, &opts.settings).or_else(|e| {
-            // Clarabel ends in NumericalError or AlmostSolved on some P2
-            // instances at 1e-7; one retry at 1e-6 (a status in the report).
-            if matches!(&e, Error::Solver(m) if !m.contains("Infeasible")) {
-                let relaxed = SolveSettings {
-                    tolerance: 1e-6,
-                    ..opts.settings.clone()
-                };
-                notes.push(format!("{e}; retried at tolerance 1e-6"));
-                prob.solve(&what, &relaxed)
-            } else {
-                Err(e)
-            }
-        });
+        let solved = prob.solve(&what, &opts.settings);
+        if let Ok(sol) = &solved {
+            notes.extend(
+                sol.attempts
+                    .iter()
+                    .map(|a| format!("{a}; solved with the next settings")),
+            );
+        }
         let sol = match solved {
             Ok(sol) => sol,
             Err(Error::Solver(msg)) if msg.contains("PrimalInfeasible") => {
@@ -675,8 +674,7 @@ pub fn solve_p2(sc: &Scenario, init: &Decision, opts: &P2Options) -> Result<P2Re
         // The propulsion part is constant in P2: converge on the transmit part
         // (relative), or stop once a round gains less than `min_gain_w`.
         let change = (prev_obj - tx).abs();
-        let converged =
-            change <= opts.rel_tol * tx.abs().max(1e-300) || change <= opts.min_gain_w;
+        let converged = change <= opts.rel_tol * tx.abs().max(1e-300) || change <= opts.min_gain_w;
         prev_obj = tx;
         last = Some((sol.x, lay, n_psd));
         if converged && binary {
@@ -688,7 +686,12 @@ pub fn solve_p2(sc: &Scenario, init: &Decision, opts: &P2Options) -> Result<P2Re
     let sensing: Vec<Option<usize>> = lay
         .cand
         .iter()
-        .map(|cs| cs.iter().filter(|c| alpha_value(c.1, &x) > 0.5).map(|c| c.0).next())
+        .map(|cs| {
+            cs.iter()
+                .filter(|c| alpha_value(c.1, &x) > 0.5)
+                .map(|c| c.0)
+                .next()
+        })
         .collect();
     let (beams, sensing_beams, worst, raw_worst, randomised) =
         extract_beams(sc, &geo, &covariances, &sensing);
@@ -790,7 +793,9 @@ fn extract_beams(
         let mut slot_ratio = 1.0f64;
         let mut sb = None;
         if sensing[n].is_some() {
-            let mut res: CMat = ws.iter().fold(CMat::zeros(sc.m(), sc.m()), |acc, w| acc + w);
+            let mut res: CMat = ws
+                .iter()
+                .fold(CMat::zeros(sc.m(), sc.m()), |acc, w| acc + w);
             for v in &b {
                 res -= v * v.adjoint();
             }

@@ -304,6 +304,15 @@ pub struct ConicSolution {
     pub objective: f64,
     pub iterations: u32,
     pub seconds: f64,
+    /// Failed attempts before this solution (statuses and settings).
+    pub attempts: Vec<String>,
+}
+
+/// Which sparse LDL factorisation Clarabel uses for its KKT systems.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum KktSolver {
+    Faer,
+    Qdldl,
 }
 
 /// Solver settings used throughout (measured choices, see the README).
@@ -312,6 +321,12 @@ pub struct SolveSettings {
     pub tolerance: f64,
     pub max_iter: u32,
     pub verbose: bool,
+    pub kkt: KktSolver,
+    /// Clarabel's max_step_fraction (fraction of the step to the boundary).
+    pub max_step_fraction: f64,
+    /// On a status other than Solved (or an infeasibility certificate), try
+    /// [`SolveSettings::fallbacks`] in turn.
+    pub fallback: bool,
 }
 
 impl Default for SolveSettings {
@@ -320,7 +335,50 @@ impl Default for SolveSettings {
             tolerance: 1e-7,
             max_iter: 200,
             verbose: false,
+            kkt: KktSolver::Faer,
+            max_step_fraction: 0.99,
+            fallback: true,
         }
+    }
+}
+
+impl SolveSettings {
+    /// The variants tried after a failed solve, in order. Measured on P2 of
+    /// paper-fig3 and of baseline 1's path: Clarabel's NumericalError /
+    /// AlmostSolved depend on the factorisation's rounding and the step
+    /// length, and an instance that fails with one variant solves with
+    /// another at the same tolerance.
+    pub fn fallbacks(&self) -> Vec<SolveSettings> {
+        let base = SolveSettings {
+            fallback: false,
+            ..self.clone()
+        };
+        vec![
+            SolveSettings {
+                kkt: KktSolver::Qdldl,
+                ..base.clone()
+            },
+            SolveSettings {
+                max_step_fraction: 0.95,
+                ..base.clone()
+            },
+            SolveSettings {
+                kkt: KktSolver::Qdldl,
+                max_step_fraction: 0.95,
+                ..base.clone()
+            },
+            SolveSettings {
+                tolerance: base.tolerance.max(1e-6),
+                ..base
+            },
+        ]
+    }
+
+    fn describe(&self) -> String {
+        format!(
+            "{:?} LDL, tolerance {:e}, step fraction {}",
+            self.kkt, self.tolerance, self.max_step_fraction
+        )
     }
 }
 
@@ -400,16 +458,37 @@ impl ConicProblem {
     }
 
     /// Solves with Clarabel. Any status but Solved is an [`Error::Solver`]
-    /// naming it (and `what`), never a silently used iterate.
+    /// naming it (and `what`), never a silently used iterate. With
+    /// `settings.fallback`, a failed solve that is not an infeasibility
+    /// certificate is retried with [`SolveSettings::fallbacks`]; the failed
+    /// attempts are listed in [`ConicSolution::attempts`] (and in the error).
     pub fn solve(&self, what: &str, settings: &SolveSettings) -> Result<ConicSolution> {
-        let sol = self.solve_any(settings)?;
-        if sol.status != SolverStatus::Solved {
-            return Err(Error::Solver(format!(
-                "{what}: Clarabel ended with status {:?} after {} iterations ({:.2} s)",
-                sol.status, sol.iterations, sol.seconds
-            )));
+        let mut attempts = Vec::new();
+        let mut variants = vec![settings.clone()];
+        if settings.fallback {
+            variants.extend(settings.fallbacks());
         }
-        Ok(sol)
+        for v in &variants {
+            let mut sol = self.solve_any(v)?;
+            if sol.status == SolverStatus::Solved {
+                sol.attempts = attempts;
+                return Ok(sol);
+            }
+            attempts.push(format!(
+                "{what}: Clarabel ended with status {:?} after {} iterations ({:.2} s; {})",
+                sol.status,
+                sol.iterations,
+                sol.seconds,
+                v.describe()
+            ));
+            if matches!(
+                sol.status,
+                SolverStatus::PrimalInfeasible | SolverStatus::DualInfeasible
+            ) {
+                break;
+            }
+        }
+        Err(Error::Solver(attempts.join("; then ")))
     }
 
     /// Prints the range of |A| and |b| per cone kind (debugging scaling).
@@ -476,13 +555,18 @@ impl ConicProblem {
         let p = CscMatrix::new_from_triplets(n, n, pi, pj, pv);
         let t = settings.tolerance;
         let s = DefaultSettings {
+            max_step_fraction: settings.max_step_fraction,
             verbose: settings.verbose || std::env::var_os("ISAC_CLARABEL_VERBOSE").is_some(),
             max_iter: settings.max_iter,
             tol_gap_abs: t,
             tol_gap_rel: t,
             tol_feas: t,
             tol_ktratio: 1e-6,
-            direct_solve_method: "faer".to_string(),
+            direct_solve_method: match settings.kkt {
+                KktSolver::Faer => "faer",
+                KktSolver::Qdldl => "qdldl",
+            }
+            .to_string(),
             max_threads: 1,
             presolve_enable: true,
             ..DefaultSettings::default()
@@ -497,6 +581,7 @@ impl ConicProblem {
             objective: sol.obj_val,
             iterations: sol.iterations,
             seconds: sol.solve_time,
+            attempts: Vec::new(),
         })
     }
 }

@@ -192,9 +192,11 @@ pub fn induced_blocks(
     ]
 }
 
+/// One slot's first-order rate expansion: (q index, rate at qᵗ, ∇rate, qᵗ).
+pub type RateTerm = ([usize; 2], f64, [f64; 2], [f64; 2]);
+
 /// C2c on the expanded rates: (1/N) Σ_n [r_n + ∇r_n·(q[n−1] − qᵗ[n−1])] ≥ R_min.
-/// `terms` holds (q index, rate at the point, gradient, qᵗ) per slot.
-pub fn rate_block(terms: &[([usize; 2], f64, [f64; 2], [f64; 2])], r_min: f64) -> Block {
+pub fn rate_block(terms: &[RateTerm], r_min: f64) -> Block {
     let n = terms.len() as f64;
     let mut e = Affine::constant(-r_min);
     for (q, r, g, qt) in terms {
@@ -310,7 +312,10 @@ pub fn build_p4(sc: &Scenario, d: &Decision, rho: f64) -> (ConicProblem, P4Vars)
         let vt = d.velocities[i];
         let speed_t = (vt[0] * vt[0] + vt[1] * vt[1]).sqrt();
         for &vi in &v {
-            p.add_square_cost(vi, 2.0 * inv_n * rotor.blade_profile_power_w * 3.0 / (u_tip * u_tip));
+            p.add_square_cost(
+                vi,
+                2.0 * inv_n * rotor.blade_profile_power_w * 3.0 / (u_tip * u_tip),
+            );
         }
         p.add_cost(&Affine::var(y, 1.0), inv_n * rotor.induced_power_w);
         p.add_cost(&Affine::var(c, 1.0), inv_n * parasite);
@@ -399,7 +404,10 @@ pub fn solve_p4(sc: &Scenario, d: &Decision, obj: f64, opts: &P4Options) -> Resu
                             rho = (rho * 1.5).min(4.0 * opts.trust_radius_m);
                             continue;
                         }
-                        (Some(plan.average_power_w), "worse than the current plan".into())
+                        (
+                            Some(plan.average_power_w),
+                            "worse than the current plan".into(),
+                        )
                     }
                 }
             }

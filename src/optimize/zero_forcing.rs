@@ -38,7 +38,7 @@ pub fn zf_directions(h: &[CVec]) -> Option<Vec<CVec>> {
         .eigenvalues
         .iter()
         .fold((f64::INFINITY, 0.0f64), |(a, b), &l| (a.min(l), b.max(l)));
-    if !(lo > 1e-9 * hi) {
+    if lo.is_nan() || lo <= 1e-9 * hi {
         return None;
     }
     let inv = gram.try_inverse()?;
@@ -136,20 +136,16 @@ pub fn zf_beams(
             .iter()
             .map(|f| f.as_ref().map_or(f64::INFINITY, |f| f[kk].norm_squared()))
             .collect();
-        let p = water_fill(&cost, &noise[kk], u.min_rate_bps_hz * (1.0 + RATE_MARGIN))
-            .ok_or_else(|| {
-                Error::Infeasible(format!("user {}: no zero-forcing power allocation", u.name))
-            })?;
+        let p = water_fill(&cost, &noise[kk], u.min_rate_bps_hz * (1.0 + RATE_MARGIN)).ok_or_else(
+            || Error::Infeasible(format!("user {}: no zero-forcing power allocation", u.name)),
+        )?;
         for (i, pi) in p.iter().enumerate() {
             if let Some(f) = &dirs[i] {
                 beams[i][kk] = &f[kk] * Complex64::new(pi.sqrt(), 0.0);
             }
         }
     }
-    let sensing_beams = sensing
-        .iter()
-        .map(|e| e.map(|_| s.clone()))
-        .collect();
+    let sensing_beams = sensing.iter().map(|e| e.map(|_| s.clone())).collect();
     Ok((beams, sensing_beams))
 }
 
@@ -165,9 +161,9 @@ mod tests {
             CVec::from_vec(vec![Complex64::new(1.0, 0.0), Complex64::new(1.0, 0.0)]),
         ];
         let f = zf_directions(&h).unwrap();
-        for i in 0..2 {
-            for k in 0..2 {
-                let v = h[i].dotc(&f[k]);
+        for (i, hi) in h.iter().enumerate() {
+            for (k, fk) in f.iter().enumerate() {
+                let v = hi.dotc(fk);
                 let want = if i == k { 1.0 } else { 0.0 };
                 assert!((v.re - want).abs() < 1e-12 && v.im.abs() < 1e-12);
             }
@@ -178,7 +174,10 @@ mod tests {
     fn water_fill_two_slots_hand_value() {
         // Costs 1, 1, noise 1 and 1, rate 1: equal split, log2(1 + p) = 1 → p = 1 each.
         let p = water_fill(&[1.0, 1.0], &[1.0, 1.0], 1.0).unwrap();
-        assert!((p[0] - 1.0).abs() < 1e-9 && (p[1] - 1.0).abs() < 1e-9, "{p:?}");
+        assert!(
+            (p[0] - 1.0).abs() < 1e-9 && (p[1] - 1.0).abs() < 1e-9,
+            "{p:?}"
+        );
         // Noise 1 and 100, rate 0.5 (sum of log2 = 1): p = λ − N, only slot 1
         // active if λ < 100: log2(1 + p₁) = 1 → p₁ = 1, λ = 2.
         let p = water_fill(&[1.0, 1.0], &[1.0, 100.0], 0.5).unwrap();
