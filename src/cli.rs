@@ -33,11 +33,11 @@ pub struct Cli {
 /// Which planner to run.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 pub enum Scheme {
-    /// The paper's Algorithm 1 (not available yet in this build).
+    /// The paper's Algorithm 1: P2 and P4 alternated from the better initial point.
     Proposed,
-    /// Baseline 1 of Section IV (not available yet in this build).
+    /// Baseline 1 of Section IV: fixed shortest path via users and targets, P2 beams.
     Baseline1,
-    /// Baseline 2 of Section IV (not available yet in this build).
+    /// Baseline 2 of Section IV: v_max arcs, zero-forcing beams, dedicated sensing beam.
     Baseline2,
     /// The feasible heuristic plan: shortest path via the targets, hover, cruise.
     Heuristic,
@@ -231,9 +231,9 @@ pub fn plan_scheme_with(sc: &Scenario, scheme: Scheme, progress: Progress) -> Re
         Scheme::Proposed => planner::plan_proposed(sc, progress),
         Scheme::Baseline1 => planner::plan_baseline1(sc, progress),
         Scheme::Baseline2 => planner::plan_baseline2(sc, progress),
-        other => Err(Error::BadInput(format!(
-            "scheme {other:?} is not available in this build yet; use --scheme heuristic"
-        ))),
+        Scheme::All => Err(Error::BadInput(
+            "--scheme all is a set of plans; plan each scheme on its own".into(),
+        )),
     }
 }
 
@@ -257,16 +257,35 @@ fn plan(
             eprintln!("[{:6.1} s] {line}", t0.elapsed().as_secs_f64());
         }
     };
-    let plan = plan_scheme_with(&sc, scheme, &progress)?;
-    let path = out.join("plan.json");
-    plan.write(&path)?;
-    if !quiet {
-        print_summary(&plan);
-        println!("wrote {}", path.display());
+    // `all`: the three schemes of the paper, each in DIR/plan-<scheme>.json,
+    // and a comparison table; the mission (--export, --upload) is the
+    // proposed plan's.
+    let runs: Vec<(Scheme, &str)> = match scheme {
+        Scheme::All => vec![
+            (Scheme::Proposed, "plan-proposed"),
+            (Scheme::Baseline1, "plan-baseline1"),
+            (Scheme::Baseline2, "plan-baseline2"),
+        ],
+        s => vec![(s, "plan")],
+    };
+    let mut plans = Vec::with_capacity(runs.len());
+    for (s, stem) in &runs {
+        let plan = plan_scheme_with(&sc, *s, &progress)?;
+        let path = out.join(format!("{stem}.json"));
+        plan.write(&path)?;
+        if !quiet {
+            print_summary(&plan);
+            println!("wrote {}", path.display());
+        }
+        if plots {
+            crate::cmd_figures::plan_plots(&sc, &plan, out, stem, quiet)?;
+        }
+        plans.push(plan);
     }
-    if plots {
-        crate::cmd_figures::plan_plots(&sc, &plan, out, "plan", quiet)?;
+    if plans.len() > 1 && !quiet {
+        print_comparison(&plans);
     }
+    let plan = plans.swap_remove(0);
     if let Some(dir) = export {
         std::fs::create_dir_all(dir).map_err(|e| Error::Io {
             path: dir.to_path_buf(),
@@ -317,6 +336,25 @@ fn export_cmd(
 }
 
 /// The short human summary of a plan.
+/// The comparison table of `plan --scheme all` (stdout).
+pub fn print_comparison(plans: &[Plan]) {
+    println!(
+        "{:<10} {:>12} {:>14} {:>12} {:>10} {:>9}",
+        "scheme", "average W", "propulsion W", "transmit W", "energy J", "solve s"
+    );
+    for p in plans {
+        println!(
+            "{:<10} {:>12.4} {:>14.4} {:>12.6} {:>10.1} {:>9.2}",
+            p.scheme,
+            p.average_power_w,
+            p.propulsion_power_w,
+            p.transmit_power_w,
+            p.energy_j,
+            p.solve_seconds
+        );
+    }
+}
+
 pub fn print_summary(plan: &Plan) {
     println!(
         "{} plan for {}: average power {:.3} W (propulsion {:.3} W, transmit {:.4} W), energy {:.1} J, solved in {:.2} s",
