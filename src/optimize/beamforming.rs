@@ -226,9 +226,10 @@ pub fn c2c_log_block(r: usize, mu: usize, t: f64) -> Block {
     log_block(Affine::var(r, 1.0), Affine::var(mu, t).plus_const(1.0))
 }
 
-/// C2c, the average: Σ_n r_k[n] ≥ N·R_min·ln 2.
-pub fn c2c_sum_block(r: &[usize], r_min: f64) -> Block {
-    let mut e = Affine::constant(-(r.len() as f64) * r_min * std::f64::consts::LN_2);
+/// C2c, the average over N slots: Σ_n r_k[n] ≥ N·R_min·ln 2 (r in nats;
+/// `r` may leave out slots whose rate is counted as zero).
+pub fn c2c_sum_block(r: &[usize], n_slots: usize, r_min: f64) -> Block {
+    let mut e = Affine::constant(-(n_slots as f64) * r_min * std::f64::consts::LN_2);
     for &ri in r {
         e = e.plus_var(ri, 1.0);
     }
@@ -403,7 +404,13 @@ pub fn build_p2_scaled(
         let mut mus = Vec::with_capacity(k);
         let mut phis = Vec::with_capacity(k);
         let mut rs = Vec::with_capacity(k);
-        for kk in 0..k {
+        // Slots that may sense carry no rate rows: their covariance is held
+        // near R_d (≈ P_d, 1e4–1e5 times a communication slot's power), which
+        // makes the SINR rows there badly scaled (measured: Clarabel stalls on
+        // long-T and baseline-1 trajectories). Counting their rate as zero is
+        // conservative — the evaluator counts it, so rates only come out higher.
+        let rate_rows = geo.candidates[slot].is_empty();
+        for kk in (0..k).filter(|_| rate_rows) {
             let mu = p.add_vars(1);
             let phi = p.add_vars(1);
             let r = p.add_vars(1);
@@ -434,9 +441,10 @@ pub fn build_p2_scaled(
         lay.r.push(rs);
     }
     for (kk, u) in sc.users.iter().enumerate() {
-        let r: Vec<usize> = lay.r.iter().map(|rs| rs[kk]).collect();
+        let r: Vec<usize> = lay.r.iter().filter_map(|rs| rs.get(kk).copied()).collect();
         p.push(c2c_sum_block(
             &r,
+            n,
             u.min_rate_bps_hz * rate_scale * (1.0 + RATE_MARGIN) + 1e-7,
         ));
     }

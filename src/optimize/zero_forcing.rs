@@ -3,14 +3,16 @@
 //!
 //! - Directions: f_k[n] = column k of H (Hᴴ H)⁻¹, H = [h_1 … h_K] at q[n−1], so
 //!   h_iᴴ f_k = δ_ik (no inter-user interference; needs M ≥ K).
-//! - Sensing beam: s[n] = √(P_d/M)·a₀, so s sᴴ = R_d exactly (C3 with the
-//!   information beams' small share as the only deviation) and the target's
-//!   SNR is what the hover slots were chosen for; it is interference at
-//!   every user: N_k[n] = σ² + |h_kᴴ s[n]|².
+//! - Sensing beam: s[n] = √(c_e P_d/M)·a₀, so s sᴴ = c_e R_d with the
+//!   heuristic's per-target scale c_e (within the C3 tolerance; the hover
+//!   slots were counted for it), and the target's SNR is what they were
+//!   chosen for. Sensing slots carry no information beam (it would add to
+//!   the C3 deviation); the users are served in the other slots.
 //! - Power allocation: w_k = √p_k f_k gives SINR_k = p_k / N_k, so user k
 //!   needs min Σ_n p_n ‖f_n‖² s.t. (1/N) Σ_n log2(1 + p_n/N_n) ≥ R_k, whose
 //!   optimum is water-filling p_n = (λ/‖f_n‖² − N_n)⁺ (KKT of the convex
-//!   problem), with λ found by bisection on the rate.
+//!   problem), with λ found by bisection on the rate; N_n = σ² (no
+//!   interference: zero-forcing, and no sensing beam where users are served).
 
 use nalgebra::DMatrix;
 use num_complex::Complex64;
@@ -18,6 +20,7 @@ use num_complex::Complex64;
 use crate::error::{Error, Result};
 use crate::model::channel::{steering_vector_cos, user_channel};
 use crate::model::{CMat, CVec};
+use crate::optimize::heuristic::hover_slots;
 use crate::scenario::Scenario;
 
 /// Relative rate margin of the allocation (so the exact evaluator's check
@@ -103,7 +106,10 @@ pub fn zf_beams(
     }
     let sp = sc.uav.antenna_spacing_wavelengths;
     let a0 = steering_vector_cos(1.0, m, sp);
-    let s = &a0 * Complex64::new((sc.p_d_w() / m as f64).sqrt(), 0.0);
+    let scales = (0..sc.e())
+        .map(|e| hover_slots(sc, e).map(|h| h.1))
+        .collect::<Result<Vec<f64>>>()?;
+    let beam = |e: usize| &a0 * Complex64::new((scales[e] * sc.p_d_w() / m as f64).sqrt(), 0.0);
     let mut dirs = Vec::with_capacity(positions.len());
     let mut noise = vec![Vec::with_capacity(positions.len()); k];
     for (i, q) in positions.iter().enumerate() {
@@ -112,16 +118,15 @@ pub fn zf_beams(
             .iter()
             .map(|u| user_channel(*q, u.position, sc.altitude(), m, sp, sc.beta0()))
             .collect();
-        // Where zero-forcing is impossible the slot serves no user (its
-        // cost is infinite for the water-filling).
-        let f = zf_directions(&h);
-        for (kk, hk) in h.iter().enumerate() {
-            let i_s = if sensing[i].is_some() {
-                hk.dotc(&s).norm_sqr()
-            } else {
-                0.0
-            };
-            noise[kk].push(sc.user_noise_w() + i_s);
+        // Where zero-forcing is impossible, and in sensing slots, the slot
+        // serves no user (its cost is infinite for the water-filling).
+        let f = if sensing[i].is_some() {
+            None
+        } else {
+            zf_directions(&h)
+        };
+        for nk in noise.iter_mut() {
+            nk.push(sc.user_noise_w());
         }
         dirs.push(f);
     }
@@ -145,7 +150,7 @@ pub fn zf_beams(
             }
         }
     }
-    let sensing_beams = sensing.iter().map(|e| e.map(|_| s.clone())).collect();
+    let sensing_beams = sensing.iter().map(|e| e.map(beam)).collect();
     Ok((beams, sensing_beams))
 }
 
