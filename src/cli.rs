@@ -66,9 +66,13 @@ pub enum Command {
         /// plan.mission.json) into this directory.
         #[arg(long)]
         export: Option<PathBuf>,
-        /// Autopilot flavour of the --export files.
+        /// Autopilot flavour of the --export files (and of --upload).
         #[arg(long, value_enum, default_value = "ardupilot")]
         autopilot: Autopilot,
+        /// Upload and verify the plan's mission to the vehicle at this MAVLink URL
+        /// (default link settings; use `upload` for signing and timings).
+        #[arg(long, value_name = "URL")]
+        upload: Option<String>,
     },
     /// Write a plan's mission as a QGroundControl .plan, a QGC WPL 110 file,
     /// or the MISSION_ITEM_INT items as JSON.
@@ -99,6 +103,39 @@ pub enum Command {
         /// The scenario it was made for.
         scenario: PathBuf,
     },
+    /// Upload a plan's (or an isac-mission/1 file's) mission over MAVLink and
+    /// verify it by reading it back.
+    Upload {
+        /// plan.json or an isac-mission/1 JSON file (`export --format json`).
+        plan: PathBuf,
+        /// Mission flavour (default: the mission file's, else the vehicle's).
+        #[arg(long, value_enum)]
+        autopilot: Option<Autopilot>,
+        /// What the vehicle does after the last waypoint (plans only).
+        #[arg(long, value_enum, default_value = "hold")]
+        finish: Finish,
+        /// Do not read the mission back to compare it.
+        #[arg(long)]
+        no_verify: bool,
+        #[command(flatten)]
+        link: crate::cmd_link::LinkOpts,
+    },
+    /// Read the vehicle's mission and write it as isac-mission/1 JSON.
+    Download {
+        /// Output file (written atomically).
+        #[arg(short = 'o', long = "out")]
+        out: PathBuf,
+        /// Mission flavour (default: the vehicle's heartbeat).
+        #[arg(long, value_enum)]
+        autopilot: Option<Autopilot>,
+        #[command(flatten)]
+        link: crate::cmd_link::LinkOpts,
+    },
+    /// Clear the vehicle's mission.
+    Clear {
+        #[command(flatten)]
+        link: crate::cmd_link::LinkOpts,
+    },
 }
 
 /// Runs one command.
@@ -111,12 +148,14 @@ pub fn run(cli: &Cli) -> Result<()> {
             scheme,
             export,
             autopilot,
+            upload,
         } => plan(
             scenario,
             out,
             *scheme,
             export.as_deref(),
             *autopilot,
+            upload.as_deref(),
             cli.quiet,
         ),
         Command::Export {
@@ -136,6 +175,19 @@ pub fn run(cli: &Cli) -> Result<()> {
             cli.quiet,
         ),
         Command::Evaluate { plan, scenario } => evaluate_cmd(plan, scenario),
+        Command::Upload {
+            plan,
+            autopilot,
+            finish,
+            no_verify,
+            link,
+        } => crate::cmd_link::upload_cmd(plan, *autopilot, *finish, *no_verify, link, cli.quiet),
+        Command::Download {
+            out,
+            autopilot,
+            link,
+        } => crate::cmd_link::download_cmd(out, *autopilot, link, cli.quiet),
+        Command::Clear { link } => crate::cmd_link::clear_cmd(link, cli.quiet),
     }
 }
 
@@ -224,6 +276,7 @@ fn plan(
     scheme: Scheme,
     export: Option<&Path>,
     autopilot: Autopilot,
+    upload: Option<&str>,
     quiet: bool,
 ) -> Result<()> {
     let sc = Scenario::from_path(scenario)?;
@@ -250,6 +303,9 @@ fn plan(
                 println!("wrote {}", f.display());
             }
         }
+    }
+    if let Some(url) = upload {
+        crate::cmd_link::upload_plan(&plan, autopilot, url, quiet)?;
     }
     Ok(())
 }

@@ -34,6 +34,13 @@ pub enum Error {
     /// `evaluate`: the plan is infeasible or its stated figures do not match.
     #[error("plan rejected: {0}")]
     PlanRejected(String),
+    /// The MAVLink link: bad URL (2), link lost or timeout (4), the vehicle
+    /// rejected the mission or a command (5); [`crate::link::LinkError::exit_code`] decides.
+    #[error(transparent)]
+    Link(#[from] crate::link::LinkError),
+    /// `fly`: a target got less sensing time than planned (exit 6).
+    #[error("flight fell short of its plan: {0}")]
+    FlightShort(String),
     /// A bug: something the code assumed did not hold.
     #[error("internal error: {0}")]
     Internal(String),
@@ -41,6 +48,7 @@ pub enum Error {
 
 impl Error {
     /// Exit code of `shared/spec/cli.md`: 2 bad input, 3 infeasible scenario,
+    /// 4 link or timeout failure, 5 vehicle rejected, 6 flight fell short,
     /// 1 anything else.
     pub fn exit_code(&self) -> i32 {
         match self {
@@ -50,6 +58,8 @@ impl Error {
             | Error::BadInput(_)
             | Error::Mission(_) => 2,
             Error::Infeasible(_) => 3,
+            Error::Link(e) => e.exit_code(),
+            Error::FlightShort(_) => 6,
             Error::PlanRejected(_) | Error::Solver(_) | Error::Internal(_) => 1,
         }
     }

@@ -6,6 +6,7 @@
 //! [`mission`] → [`link`]. A module uses what is upstream of it, never downstream.
 
 pub mod cli;
+pub mod cmd_link;
 pub mod error;
 pub mod evaluate;
 pub mod link;

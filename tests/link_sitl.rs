@@ -1,138 +1,23 @@
 //! The link layer against the fake autopilot (`sitl/fake_autopilot.py`, pymavlink):
 //! uploads with verification on both flavours, lossy / duplicating / reordering
-//! links, legacy requests, a 2,000-item mission, a silent vehicle, NACKs and
+//! links, legacy requests, a silent vehicle, NACKs and
 //! MAVLink 2 signing. Every test asserts on the fake's stored mission (its
-//! `--store` JSON), not only on what our side reports.
+//! `--store` JSON), not only on what our side reports. The 2,000-item mission
+//! is flown through the binary in tests/cli_upload.rs.
 //!
 //! Needs `sitl/.venv` (run `sitl/setup.sh`); a missing venv fails the tests.
 
-use std::io::{BufRead, BufReader};
-use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Stdio};
-use std::sync::mpsc;
+mod common;
+
 use std::time::{Duration, Instant};
 
+use common::{free_udp_port, key_file, Fake, HOME_LAT, HOME_LON};
 use isac_planner::link::{
     clear_mission, download_mission, upload_and_verify, upload_and_verify_with_progress,
     upload_mission, Flavor, Link, LinkConfig, LinkError, MissionResult, Operation, TransferConfig,
     TransferError,
 };
 use isac_planner::mission::MissionItem;
-use serde_json::Value;
-
-const HOME_LAT: f64 = 49.573;
-const HOME_LON: f64 = 11.027;
-
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
-
-fn python() -> PathBuf {
-    let py = root().join("sitl/.venv/bin/python");
-    let script = root().join("sitl/fake_autopilot.py");
-    assert!(
-        script.exists(),
-        "{} is missing: the fake autopilot is part of the repository",
-        script.display()
-    );
-    assert!(
-        py.exists(),
-        "{} is missing: run sitl/setup.sh to create the fake autopilot's virtualenv",
-        py.display()
-    );
-    py
-}
-
-/// One fake autopilot process, killed on drop.
-struct Fake {
-    child: Child,
-    port: u16,
-    dir: tempfile::TempDir,
-}
-
-impl Fake {
-    /// `--listen udpin:127.0.0.1:0` (we connect with `udpout`).
-    fn start(args: &[&str]) -> Fake {
-        Self::spawn("udpin:127.0.0.1:0", args)
-    }
-
-    /// `--listen udpout:127.0.0.1:PORT`: the fake sends to us, we bind `udpin`.
-    fn start_sending_to(gcs_port: u16, args: &[&str]) -> Fake {
-        Self::spawn(&format!("udpout:127.0.0.1:{gcs_port}"), args)
-    }
-
-    fn spawn(listen: &str, args: &[&str]) -> Fake {
-        let py = python();
-        let dir = tempfile::tempdir().unwrap();
-        let store = dir.path().join("store.json");
-        let log = dir.path().join("fake.log");
-        let mut child = Command::new(py)
-            .arg(root().join("sitl/fake_autopilot.py"))
-            .args(["--listen", listen])
-            .arg("--store")
-            .arg(&store)
-            .arg("--log")
-            .arg(&log)
-            .args(["--exit-after", "300"])
-            .args(args)
-            .stdin(Stdio::null())
-            .stdout(Stdio::piped())
-            .stderr(Stdio::null())
-            .spawn()
-            .expect("start the fake autopilot");
-        let stdout = child.stdout.take().unwrap();
-        let (tx, rx) = mpsc::channel();
-        std::thread::spawn(move || {
-            let mut line = String::new();
-            let _ = BufReader::new(stdout).read_line(&mut line);
-            let _ = tx.send(line);
-        });
-        let line = match rx.recv_timeout(Duration::from_secs(30)) {
-            Ok(l) => l,
-            Err(_) => {
-                let _ = child.kill();
-                panic!("the fake autopilot did not print READY within 30 s");
-            }
-        };
-        let port = line
-            .strip_prefix("READY ")
-            .and_then(|p| p.trim().parse().ok())
-            .unwrap_or_else(|| {
-                let _ = child.kill();
-                panic!("unexpected first line from the fake autopilot: {line:?}")
-            });
-        Fake { child, port, dir }
-    }
-
-    fn url(&self) -> String {
-        format!("udpout:127.0.0.1:{}", self.port)
-    }
-
-    fn store(&self) -> Value {
-        let text = std::fs::read_to_string(self.dir.path().join("store.json")).expect("store file");
-        serde_json::from_str(&text).expect("store JSON")
-    }
-
-    fn log_tail(&self) -> String {
-        let text = std::fs::read_to_string(self.dir.path().join("fake.log")).unwrap_or_default();
-        let lines: Vec<&str> = text.lines().collect();
-        lines[lines.len().saturating_sub(40)..].join("\n")
-    }
-}
-
-impl Drop for Fake {
-    fn drop(&mut self) {
-        let _ = self.child.kill();
-        let _ = self.child.wait();
-    }
-}
-
-/// A key file outside any fake's directory (needed before the fake starts).
-fn key_file(dir: &Path, key: &[u8; 32]) -> String {
-    let p = dir.join("key.bin");
-    std::fs::write(&p, key).unwrap();
-    p.display().to_string()
-}
 
 /// Tight timings so the suite stays fast: 300 ms per message, more retries.
 fn fast() -> TransferConfig {
@@ -221,43 +106,10 @@ fn mission(n: usize, flavor: Flavor) -> Vec<MissionItem> {
     v
 }
 
-fn json_f32(v: &Value) -> f32 {
-    if v.is_null() {
-        f32::NAN
-    } else {
-        v.as_f64().expect("number") as f32
-    }
-}
-
-fn stored_item(v: &Value) -> MissionItem {
-    let u = |k: &str| v[k].as_u64().unwrap_or_else(|| panic!("{k} in {v}"));
-    let i = |k: &str| v[k].as_i64().unwrap_or_else(|| panic!("{k} in {v}"));
-    MissionItem {
-        seq: u("seq") as u16,
-        frame: u("frame") as u8,
-        command: u("command") as u16,
-        current: u("current") as u8,
-        autocontinue: u("autocontinue") as u8,
-        param1: json_f32(&v["param1"]),
-        param2: json_f32(&v["param2"]),
-        param3: json_f32(&v["param3"]),
-        param4: json_f32(&v["param4"]),
-        x: i("x") as i32,
-        y: i("y") as i32,
-        z: json_f32(&v["z"]),
-        mission_type: u("mission_type") as u8,
-    }
-}
-
 /// The fake stored exactly `items` (ArduPilot: its own home as item 0).
 fn assert_stored(fake: &Fake, items: &[MissionItem], flavor: Flavor) {
     let doc = fake.store();
-    let stored: Vec<MissionItem> = doc["items"]
-        .as_array()
-        .expect("items")
-        .iter()
-        .map(stored_item)
-        .collect();
+    let stored = fake.stored_items();
     assert_eq!(
         doc["count"].as_u64(),
         Some(items.len() as u64),
@@ -462,37 +314,6 @@ async fn legacy_requests_both_flavours() {
         )
         .await;
     }
-}
-
-/// 2,000 items with 20 % of the datagrams lost each way: about one round trip in
-/// three fails, so the re-request timers of both sides are tightened to 30 ms.
-async fn big_mission_case(flavor: Flavor, seed: &str) {
-    let cfg = TransferConfig {
-        item_timeout: Duration::from_millis(30),
-        ..fast()
-    };
-    let args = [
-        "--drop",
-        "0.2",
-        "--seed",
-        seed,
-        "--request-timeout",
-        "0.03",
-        "--request-retries",
-        "100",
-    ];
-    let took = upload_verify_case(flavor, 2000, &args, &cfg).await;
-    assert!(took < Duration::from_secs(150), "{flavor:?}: {took:?}");
-}
-
-#[tokio::test]
-async fn mission_of_2000_items_under_20_percent_loss_px4() {
-    big_mission_case(Flavor::Px4, "8").await;
-}
-
-#[tokio::test]
-async fn mission_of_2000_items_under_20_percent_loss_ardupilot() {
-    big_mission_case(Flavor::ArduPilot, "9").await;
 }
 
 // --- failures ---------------------------------------------------------------------
@@ -739,12 +560,4 @@ async fn signing_with_correct_key_succeeds() {
         let s = link.stats();
         assert_eq!(s.dropped_bad_signature, 0, "{s:?}");
     }
-}
-
-fn free_udp_port() -> u16 {
-    std::net::UdpSocket::bind("127.0.0.1:0")
-        .unwrap()
-        .local_addr()
-        .unwrap()
-        .port()
 }

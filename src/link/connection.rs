@@ -220,8 +220,12 @@ pub struct Link {
     counters: Arc<Counters>,
     has_key: bool,
     closed: watch::Receiver<bool>,
+    telemetry: Telemetry,
     tasks: Vec<JoinHandle<()>>,
 }
+
+/// The optional subscriber of the vehicle's other messages (see [`Link::subscribe`]).
+type Telemetry = Arc<StdMutex<Option<mpsc::Sender<(MavHeader, MavMessage)>>>>;
 
 impl std::fmt::Debug for Link {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
@@ -321,6 +325,7 @@ impl Link {
         let (vehicle_tx, mut vehicle_rx) = watch::channel::<Option<VehicleInfo>>(None);
         let (closed_tx, closed_rx) = watch::channel(false);
         let seen_systems = Arc::new(StdMutex::new(BTreeSet::new()));
+        let telemetry: Telemetry = Arc::new(StdMutex::new(None));
 
         let rx_task = tokio::spawn(receive_loop(ReceiveCtx {
             conn,
@@ -331,6 +336,7 @@ impl Link {
             closed: closed_tx,
             cfg: cfg.clone(),
             seen_systems: seen_systems.clone(),
+            telemetry: telemetry.clone(),
         }));
         let hb_task = tokio::spawn(heartbeat_loop(sender.clone()));
         let tasks = vec![rx_task, hb_task];
@@ -368,6 +374,7 @@ impl Link {
             counters,
             has_key: cfg.signing_key.is_some(),
             closed: closed_rx,
+            telemetry,
             tasks,
         })
     }
@@ -409,6 +416,17 @@ impl Link {
     /// Whether the reception side ended (TCP peer closed the connection).
     pub fn is_closed(&self) -> bool {
         *self.closed.borrow()
+    }
+
+    /// Subscribes to every message of the vehicle that is not part of the mission
+    /// protocol (telemetry, `COMMAND_ACK`, `STATUSTEXT`, its heartbeats), from
+    /// now on; a new subscription replaces the previous one. When the receiver
+    /// lags by more than the queue (4096 messages) newer messages are dropped
+    /// and counted as `queue_overflow`.
+    pub fn subscribe(&self) -> mpsc::Receiver<(MavHeader, MavMessage)> {
+        let (tx, rx) = mpsc::channel(QUEUE);
+        *self.telemetry.lock().unwrap() = Some(tx);
+        rx
     }
 
     /// Sends one message with our header (signed when a key is set).
@@ -492,6 +510,7 @@ struct ReceiveCtx {
     closed: watch::Sender<bool>,
     cfg: LinkConfig,
     seen_systems: Arc<StdMutex<BTreeSet<(u8, u8)>>>,
+    telemetry: Telemetry,
 }
 
 /// MISSION_ACK's message id, and the offset of its `type` byte in the payload.
@@ -595,9 +614,14 @@ async fn receive_loop(ctx: ReceiveCtx) {
         };
         if let MavMessage::HEARTBEAT(hb) = &msg {
             on_heartbeat(&ctx, &header, hb, signed);
-        } else if is_mission_message(&msg) {
+        }
+        if is_mission_message(&msg) {
             bump(&ctx.counters.mission_messages);
             if ctx.tx.try_send((header, msg)).is_err() {
+                bump(&ctx.counters.queue_overflow);
+            }
+        } else if let Some(tx) = ctx.telemetry.lock().unwrap().as_ref() {
+            if tx.try_send((header, msg)).is_err() {
                 bump(&ctx.counters.queue_overflow);
             }
         }

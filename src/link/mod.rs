@@ -12,6 +12,7 @@
 //! Progress is reported through a callback `(Progress)`, so the binary can draw
 //! a bar without the library knowing about terminals.
 
+pub mod command;
 pub mod connection;
 pub mod transfer;
 mod verify;
@@ -43,6 +44,8 @@ pub enum Operation {
     Clear,
     /// The download that checks an upload.
     VerifyDownload,
+    /// A `COMMAND_LONG` (arm, mode, mission start).
+    Command,
 }
 
 impl std::fmt::Display for Operation {
@@ -52,6 +55,7 @@ impl std::fmt::Display for Operation {
             Self::Download => "mission download",
             Self::Clear => "mission clear",
             Self::VerifyDownload => "verification download",
+            Self::Command => "command",
         })
     }
 }
@@ -113,6 +117,16 @@ pub enum LinkError {
     /// The vehicle holds a different number of items than uploaded (exit 5).
     #[error("verification failed: the vehicle holds {on_vehicle} items, {uploaded} were uploaded")]
     VerifyCount { uploaded: usize, on_vehicle: usize },
+    /// The vehicle refused a command (`COMMAND_ACK` other than ACCEPTED) (exit 5).
+    #[error("the vehicle refused {command}: {result}")]
+    CommandRejected { command: String, result: String },
+    /// No `COMMAND_ACK` for a command (exit 4).
+    #[error("no COMMAND_ACK for {command} after {attempts} attempt(s) over {secs:.1} s")]
+    CommandTimeout {
+        command: String,
+        attempts: u32,
+        secs: f64,
+    },
     /// An item read back differs from the one uploaded (exit 5).
     #[error(
         "verification failed: item {seq} differs in {field}: uploaded {uploaded}, the vehicle holds {on_vehicle}"
@@ -134,8 +148,12 @@ impl LinkError {
             Self::Io { .. }
             | Self::NoHeartbeat { .. }
             | Self::Closed { .. }
-            | Self::Timeout { .. } => 4,
-            Self::Rejected { .. } | Self::VerifyCount { .. } | Self::VerifyMismatch { .. } => 5,
+            | Self::Timeout { .. }
+            | Self::CommandTimeout { .. } => 4,
+            Self::Rejected { .. }
+            | Self::VerifyCount { .. }
+            | Self::VerifyMismatch { .. }
+            | Self::CommandRejected { .. } => 5,
         }
     }
 }
