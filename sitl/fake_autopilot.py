@@ -1222,7 +1222,7 @@ class FakeAutopilot:
         d = v_sub(tgt, self.pos)
         dist = v_norm(d)
         s = self.speed if speed is None else speed
-        brake = 0.8 * a.a_max
+        brake = a.brake_fraction * a.a_max
         if stop:
             # braking profile; never more than what reaches the point within one tick
             s = min(s, math.sqrt(2.0 * brake * dist), dist / self.dt)
@@ -1326,6 +1326,26 @@ class FakeAutopilot:
             j += 1
         return None
 
+    def _leg_after(self, i: int, nxt: Dict[str, Any]) -> Tuple[float, bool]:
+        """The commanded speed of the leg from item i to the nav item nxt (a
+        DO_CHANGE_SPEED between them applies) and whether nxt is a stop point
+        (a hover, a hold, the last nav item, or followed by an item at its own
+        position)."""
+        j = int(nxt["seq"]) if isinstance(nxt.get("seq"), int) else i + 1
+        speed = self.speed
+        for k in range(i + 1, min(j, len(self.mission))):
+            it = self.mission[k]
+            if it["command"] == mavlink.MAV_CMD_DO_CHANGE_SPEED and math.isfinite(it["param2"]) \
+                    and it["param2"] > 0:
+                speed = float(it["param2"])
+        hold = nxt["param1"] if math.isfinite(nxt["param1"]) and nxt["param1"] > 0 else 0.0
+        after = self._next_nav(j) if j < len(self.mission) else None
+        stop = nxt["command"] == mavlink.MAV_CMD_NAV_LOITER_TIME or hold > 0 or after is None \
+            or after["command"] in (mavlink.MAV_CMD_NAV_LAND, mavlink.MAV_CMD_NAV_TAKEOFF)
+        if not stop and after["command"] in (16, 19):
+            stop = v_norm(v_sub(self.item_target(after), self.item_target(nxt))) <= 1e-3
+        return speed, stop
+
     def _reached(self, seq: int) -> None:
         self.send(self.mav.mission_item_reached_encode(seq), "telemetry")
         self.log("reached item %d" % seq)
@@ -1383,9 +1403,24 @@ class FakeAutopilot:
                     leg1 = v_sub(tgt, self.pos)
                     leg2 = v_sub(nt, tgt)
                     n1, n2 = v_norm(leg1), v_norm(leg2)
-                    if n1 > 1e-3 and n2 > 1e-3:
+                    if n2 <= 1e-3:
+                        # the next nav item is at this very point (the waypoint
+                        # that ends the leg into a hover): arrive at rest, as a
+                        # copter braking for the hover does, instead of
+                        # overshooting and coming back
+                        stop = True
+                    elif n1 > 1e-3:
                         cosang = (leg1[0] * leg2[0] + leg1[1] * leg2[1] + leg1[2] * leg2[2]) / (n1 * n2)
                         corner = self.speed * max(0.2, min(1.0, cosang))
+                    if not stop:
+                        # look one leg ahead, as a copter's waypoint planner does:
+                        # arrive no faster than the next leg's commanded speed,
+                        # and slow enough to brake for a stop at its end
+                        nxt_speed, nxt_stop = self._leg_after(i, nxt)
+                        lim = nxt_speed
+                        if nxt_stop:
+                            lim = min(lim, math.sqrt(2.0 * a.brake_fraction * a.a_max * n2))
+                        corner = lim if corner is None else min(corner, lim)
                 if self.landed:
                     self.landed = False
                 self.last_nav_target = tgt
@@ -1640,6 +1675,8 @@ def parse_args(argv=None) -> argparse.Namespace:
                    help="home position (alt metres AMSL)")
     p.add_argument("--default-speed", type=float, default=5.0, help="m/s")
     p.add_argument("--a-max", type=float, default=5.0, help="m/s^2")
+    p.add_argument("--brake-fraction", type=float, default=1.0,
+                   help="horizontal braking profiles decelerate at this fraction of --a-max")
     p.add_argument("--accept-radius", type=float, default=1.0, help="m, when the waypoint's param2 is 0")
     p.add_argument("--climb-rate", type=float, default=2.5, help="m/s")
     p.add_argument("--descent-rate", type=float, default=1.5, help="m/s, max descent on waypoint legs")

@@ -796,3 +796,41 @@ def test_flight_px4_and_rtl(spawn, gcs_factory):
     assert min(p.z for p in locals_) == pytest.approx(-15.0, abs=0.6)
     assert abs(locals_[-1].x) < 1.5 and abs(locals_[-1].y) < 1.5 and locals_[-1].z > -0.3
     assert g.wait("HEARTBEAT", 2.0, lambda m: not m.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED, since=mk)
+
+
+def test_leg_into_a_hover_brakes_ahead_without_overshoot(spawn, gcs_factory):
+    # The pattern of a plan's mission: 10 m/s, then a 5 m leg at 5 m/s ending at
+    # a hover point, a waypoint there and a LOITER_TIME at the same point. The
+    # fake looks one leg ahead (arrives at the 5 m/s leg no faster than 5 m/s,
+    # and brakes for the stop), decelerating at most at a_max = 5 m/s^2, and
+    # stops within the acceptance radius instead of overshooting.
+    ap = spawn("--flavor", "px4", "--speedup", "20")
+    g = gcs_factory(ap.port)
+    g.connect()
+    a = offset(40, 0)
+    b = offset(45, 0)
+    items = [
+        item(22, z=10.0),
+        item(178, frame=2, p1=1.0, p2=10.0, p3=-1.0),
+        item(16, p2=1.0, lat=a[0], lon=a[1], z=10.0),
+        item(178, frame=2, p1=1.0, p2=5.0, p3=-1.0),
+        item(16, p2=1.0, lat=b[0], lon=b[1], z=10.0),
+        item(19, p1=1.0, lat=b[0], lon=b[1], z=10.0),
+    ]
+    assert g.upload(items)[0] == mavlink.MAV_MISSION_ACCEPTED
+    assert g.command(mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 1) == mavlink.MAV_RESULT_ACCEPTED
+    mk = g.mark()
+    assert g.command(mavlink.MAV_CMD_MISSION_START) == mavlink.MAV_RESULT_ACCEPTED
+    done = g.wait("STATUSTEXT", 20.0, lambda m: "Mission complete" in m.text, since=mk) is not None
+    assert done, "mission did not complete"
+    locals_ = [m for m in g.received[mk:] if m.get_type() == "LOCAL_POSITION_NED"]
+    # no overshoot past the hover point (45 m north) beyond the 1 m radius
+    assert max(p.x for p in locals_) <= 46.0
+    # braked for the 5 m/s leg ahead: about 5 m/s when waypoint A (40 m north)
+    # is accepted 1 m before it, not the 10 m/s of the leg to A
+    near_a = [math.hypot(p.vx, p.vy) for p in locals_ if 38.5 <= p.x <= 41.0]
+    assert near_a and max(near_a) <= 6.5
+    # horizontal acceleration never beyond a_max (10 Hz samples of simulated time)
+    acc = [math.hypot(q.vx - p.vx, q.vy - p.vy) / ((q.time_boot_ms - p.time_boot_ms) / 1000.0)
+           for p, q in zip(locals_, locals_[1:]) if q.time_boot_ms > p.time_boot_ms]
+    assert max(acc) <= 5.0 * 1.05

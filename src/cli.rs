@@ -136,6 +136,10 @@ pub enum Command {
         #[command(flatten)]
         link: crate::cmd_link::LinkOpts,
     },
+    /// Upload and verify a plan, arm, start the mission, record the flight to a
+    /// CSV track and report it against the plan (exit 6 if a target got less
+    /// sensing time than planned).
+    Fly(crate::cmd_fly::FlyArgs),
 }
 
 /// Runs one command.
@@ -188,6 +192,7 @@ pub fn run(cli: &Cli) -> Result<()> {
             link,
         } => crate::cmd_link::download_cmd(out, *autopilot, link, cli.quiet),
         Command::Clear { link } => crate::cmd_link::clear_cmd(link, cli.quiet),
+        Command::Fly(args) => crate::cmd_fly::fly_cmd(args, cli.quiet),
     }
 }
 

@@ -89,7 +89,9 @@ impl Evaluation {
     }
 }
 
-fn beams_of(slot: &Slot, k: usize, m: usize) -> Result<(Vec<CVec>, Option<CVec>)> {
+/// The slot's K beamformers (and dedicated sensing beam) as vectors, checked
+/// against the scenario's K and M.
+pub(crate) fn beams_of(slot: &Slot, k: usize, m: usize) -> Result<(Vec<CVec>, Option<CVec>)> {
     let vec_of = |v: &Vec<[f64; 2]>, what: &str| -> Result<CVec> {
         if v.len() != m {
             return Err(Error::BadInput(format!(

@@ -6,9 +6,11 @@
 //! [`mission`] → [`link`]. A module uses what is upstream of it, never downstream.
 
 pub mod cli;
+pub mod cmd_fly;
 pub mod cmd_link;
 pub mod error;
 pub mod evaluate;
+pub mod flight;
 pub mod link;
 pub mod mission;
 pub mod model;

@@ -127,6 +127,9 @@ pub enum LinkError {
         attempts: u32,
         secs: f64,
     },
+    /// The vehicle's position telemetry stopped during a flight (exit 4).
+    #[error("no position telemetry from the vehicle for {secs:.1} s: link lost?")]
+    TelemetryLost { secs: f64 },
     /// An item read back differs from the one uploaded (exit 5).
     #[error(
         "verification failed: item {seq} differs in {field}: uploaded {uploaded}, the vehicle holds {on_vehicle}"
@@ -149,7 +152,8 @@ impl LinkError {
             | Self::NoHeartbeat { .. }
             | Self::Closed { .. }
             | Self::Timeout { .. }
-            | Self::CommandTimeout { .. } => 4,
+            | Self::CommandTimeout { .. }
+            | Self::TelemetryLost { .. } => 4,
             Self::Rejected { .. }
             | Self::VerifyCount { .. }
             | Self::VerifyMismatch { .. }

@@ -1,0 +1,399 @@
+//! `isac-planner fly PLAN.json --connect URL --track TRACK.csv`: upload and
+//! verify the plan's mission, arm, switch to the mission mode, start the
+//! mission, record the telemetry track, and hold it against the plan
+//! ([`crate::flight::report`]).
+//!
+//! Decisions:
+//! - Order of commands: `MAV_CMD_COMPONENT_ARM_DISARM` (arm), then
+//!   `MAV_CMD_DO_SET_MODE` (ArduPilot Copter AUTO, custom mode 3; PX4
+//!   AUTO.MISSION, main 4 / sub 4), then `MAV_CMD_MISSION_START`. ArduPilot
+//!   Copter does not arm in AUTO by default, so the mode comes after arming.
+//! - Telemetry: `GLOBAL_POSITION_INT` (position, relative altitude, velocity)
+//!   is requested at 10 Hz with `MAV_CMD_SET_MESSAGE_INTERVAL` (a refusal is only
+//!   a warning); the track's `item` is the last `MISSION_CURRENT.seq`. Time is
+//!   the vehicle's `time_boot_ms` since the first sample after the mission
+//!   start, so a simulator running faster than real time (`--speedup`) is
+//!   measured in simulated seconds and no speed-up hint is needed.
+//! - The track CSV is written as the samples arrive (flushed every second), so
+//!   an interrupted flight leaves its track behind; it is not written atomically.
+//! - The flight ends when the vehicle reports the last item reached
+//!   (`MISSION_ITEM_REACHED`, or `MISSION_CURRENT` with state COMPLETE). Ctrl-C
+//!   stops the recording only — the vehicle keeps flying its mission in AUTO;
+//!   take over with the RC or the autopilot's own GCS — then the report of what
+//!   was flown is printed and the exit code is 6 (the plan was not flown to its
+//!   end). No position telemetry for 5 s ends the recording with exit 4.
+//! - The report needs the scenario for target positions, radii, SNR and
+//!   energy: plan.json does not carry them. `--scenario FILE` is optional (the
+//!   cli.md command line must keep working without it); without it the report
+//!   covers sensing time around the planned hover points, flight time and path
+//!   deviation.
+//! - Exit 6 when a target got less sensing time than planned, or the flight
+//!   was interrupted.
+
+use std::fs::File;
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use mavlink::dialects::ardupilotmega::{MavCmd, MavMessage, MissionState};
+use mavlink::MavHeader;
+
+use crate::cmd_link::{block_on, send_mission, LinkOpts};
+use crate::error::{Error, Result};
+use crate::flight::{report, FlightEnd, FlightReport, ReportConfig, TrackSample};
+use crate::link::command::{auto_mission_mode_params, command_long, CommandConfig, Messages};
+use crate::link::{Flavor, Link, LinkError};
+use crate::mission::geodesy::e7_to_deg;
+use crate::mission::{build_mission, wgs84_to_enu, Autopilot, Finish, MissionOptions};
+use crate::plan::Plan;
+use crate::scenario::{Origin, Scenario};
+
+/// `GLOBAL_POSITION_INT`'s message id.
+const MSG_GLOBAL_POSITION_INT: f32 = 33.0;
+/// The header of the track CSV (`shared/spec/cli.md`).
+pub const TRACK_HEADER: [&str; 8] = [
+    "time_s",
+    "lat",
+    "lon",
+    "alt_m",
+    "x_m",
+    "y_m",
+    "speed_mps",
+    "item",
+];
+/// Position telemetry silent this long (wall time) ends the flight recording.
+const TELEMETRY_LOST: Duration = Duration::from_secs(5);
+
+/// The arguments of `fly`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct FlyArgs {
+    /// The plan (plan.json).
+    pub plan: PathBuf,
+    /// Mission flavour (default: the vehicle's heartbeat).
+    #[arg(long, value_enum)]
+    pub autopilot: Option<Autopilot>,
+    /// Where to write the telemetry track (CSV:
+    /// time_s,lat,lon,alt_m,x_m,y_m,speed_mps,item).
+    #[arg(long, value_name = "TRACK.csv")]
+    pub track: PathBuf,
+    /// The plan's scenario: target positions and hover radii, SNR and energy
+    /// in the report (plan.json does not carry them).
+    #[arg(long, value_name = "FILE")]
+    pub scenario: Option<PathBuf>,
+    /// What the vehicle does after the last waypoint.
+    #[arg(long, value_enum, default_value = "hold")]
+    pub finish: Finish,
+    /// Also write the report as JSON (written atomically).
+    #[arg(long, value_name = "FILE")]
+    pub report_json: Option<PathBuf>,
+    /// At rest, for the sensing time: horizontal speed at most this (m/s).
+    #[arg(long, value_name = "M/S", default_value_t = 0.5)]
+    pub rest_speed: f64,
+    #[command(flatten)]
+    pub link: LinkOpts,
+}
+
+/// Why the recording stopped.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Stop {
+    Completed,
+    Interrupted,
+    TelemetryLost,
+}
+
+/// Collects the track and writes the CSV.
+struct Recorder {
+    origin: Origin,
+    vehicle: u8,
+    boot0: Option<u32>,
+    current: u16,
+    last_seq: u16,
+    samples: Vec<TrackSample>,
+    csv: csv::Writer<File>,
+    path: PathBuf,
+    last_flush: Instant,
+    last_position: Instant,
+    done: bool,
+    bar: ProgressBar,
+    items: usize,
+}
+
+impl Recorder {
+    fn io(&self, e: impl Into<std::io::Error>) -> Error {
+        Error::Io {
+            path: self.path.clone(),
+            source: e.into(),
+        }
+    }
+
+    fn on_message(&mut self, h: &MavHeader, m: &MavMessage) -> Result<()> {
+        if u8::try_from(h.system_id).ok() != Some(self.vehicle) {
+            return Ok(());
+        }
+        match m {
+            MavMessage::GLOBAL_POSITION_INT(p) => {
+                let boot0 = *self.boot0.get_or_insert(p.time_boot_ms);
+                let (lat, lon) = (e7_to_deg(p.lat), e7_to_deg(p.lon));
+                let (x, y) = wgs84_to_enu(&self.origin, lat, lon);
+                let s = TrackSample {
+                    time_s: f64::from(p.time_boot_ms.wrapping_sub(boot0)) / 1000.0,
+                    lat,
+                    lon,
+                    alt_m: f64::from(p.relative_alt) / 1000.0,
+                    x_m: x,
+                    y_m: y,
+                    speed_mps: (f64::from(p.vx) / 100.0).hypot(f64::from(p.vy) / 100.0),
+                    item: self.current,
+                };
+                self.csv.serialize(s).map_err(|e| self.io(e))?;
+                self.samples.push(s);
+                self.last_position = Instant::now();
+                if self.last_flush.elapsed() > Duration::from_secs(1) {
+                    self.csv.flush().map_err(|e| self.io(e))?;
+                    self.last_flush = Instant::now();
+                }
+                self.bar.set_message(format!(
+                    "flying: item {}/{}, {:.1} s",
+                    self.current, self.items, s.time_s
+                ));
+            }
+            MavMessage::MISSION_CURRENT(c) => {
+                self.current = c.seq;
+                self.bar.set_position(u64::from(c.seq));
+                if c.mission_state == MissionState::MISSION_STATE_COMPLETE && self.boot0.is_some() {
+                    self.done = true;
+                }
+            }
+            MavMessage::MISSION_ITEM_REACHED(r) => {
+                tracing::debug!("item {} reached", r.seq);
+                if r.seq == self.last_seq {
+                    self.done = true;
+                }
+            }
+            MavMessage::STATUSTEXT(t) => {
+                let text = String::from_utf8_lossy(t.text.as_ref());
+                tracing::info!("vehicle: {}", text.trim_end_matches('\0'));
+            }
+            _ => {}
+        }
+        Ok(())
+    }
+}
+
+/// `isac-planner fly`.
+pub fn fly_cmd(a: &FlyArgs, quiet: bool) -> Result<()> {
+    let plan = Plan::from_path(&a.plan)?;
+    let scenario = match &a.scenario {
+        Some(p) => Some(Scenario::from_path(p)?),
+        None => None,
+    };
+    if !a.rest_speed.is_finite() || a.rest_speed <= 0.0 {
+        return Err(Error::BadInput(format!(
+            "--rest-speed {}: must be > 0",
+            a.rest_speed
+        )));
+    }
+    let opts = |ap: Autopilot| MissionOptions {
+        finish: a.finish,
+        ..MissionOptions::for_autopilot(ap)
+    };
+    // Check the plan converts before any link traffic.
+    let pre = build_mission(&plan, &opts(a.autopilot.unwrap_or(Autopilot::Px4)))?;
+    let cfg = a.link.transfer_config()?;
+    let csv = csv::WriterBuilder::new()
+        .has_headers(false)
+        .from_path(&a.track)
+        .map_err(|e| Error::Io {
+            path: a.track.clone(),
+            source: e.into(),
+        })?;
+    let (stop, rec, mission) = block_on(async {
+        let l = Link::connect(a.link.link_config(a.autopilot)?).await?;
+        let autopilot = match a.autopilot {
+            Some(ap) => ap,
+            None => match l.vehicle().flavor {
+                Flavor::ArduPilot => Autopilot::Ardupilot,
+                Flavor::Px4 => Autopilot::Px4,
+                Flavor::Generic => {
+                    return Err(Error::BadInput(format!(
+                        "the vehicle announces autopilot {:?}: say which mission flavour it takes with --autopilot ardupilot|px4",
+                        l.vehicle().autopilot
+                    )))
+                }
+            },
+        };
+        let mission = if autopilot == pre.autopilot {
+            pre
+        } else {
+            build_mission(&plan, &opts(autopilot))?
+        };
+        let mut rx = l.subscribe();
+        send_mission(&l, &mission, &cfg, true, quiet).await?;
+        let bar = if quiet {
+            ProgressBar::hidden()
+        } else {
+            ProgressBar::with_draw_target(
+                Some(mission.items.len() as u64),
+                ProgressDrawTarget::stderr(),
+            )
+        };
+        bar.set_style(
+            ProgressStyle::with_template("{msg:32} [{bar:30}] {pos}/{len}")
+                .unwrap_or_else(|_| ProgressStyle::default_bar())
+                .progress_chars("=> "),
+        );
+        let mut rec = Recorder {
+            origin: plan.origin.clone(),
+            vehicle: l.vehicle().system_id,
+            boot0: None,
+            current: 0,
+            last_seq: u16::try_from(mission.items.len().saturating_sub(1)).unwrap_or(u16::MAX),
+            samples: Vec::new(),
+            csv,
+            path: a.track.clone(),
+            last_flush: Instant::now(),
+            last_position: Instant::now(),
+            done: false,
+            bar,
+            items: mission.items.len(),
+        };
+        rec.csv.write_record(TRACK_HEADER).map_err(|e| rec.io(e))?;
+        start_mission(&l, &mut rx, l.vehicle().flavor).await?;
+        if !quiet {
+            println!(
+                "mission started: recording the track to {}",
+                a.track.display()
+            );
+        }
+        let stop = record(&mut rx, &mut rec).await?;
+        rec.bar.finish_and_clear();
+        rec.csv.flush().map_err(|e| rec.io(e))?;
+        Ok::<_, Error>((stop, rec, mission))
+    })??;
+    let end = FlightEnd {
+        completed: stop == Stop::Completed,
+        time_s: rec.samples.last().map(|s| s.time_s),
+    };
+    let cfg = ReportConfig {
+        rest_speed_mps: a.rest_speed,
+        ..ReportConfig::default()
+    };
+    let r = report(&plan, &mission, scenario.as_ref(), &rec.samples, end, &cfg)?;
+    print_report(&r, &a.track, rec.samples.len());
+    if let Some(p) = &a.report_json {
+        let text = serde_json::to_string_pretty(&r)
+            .map_err(|e| Error::Internal(format!("report JSON: {e}")))?;
+        crate::util::write_atomic(p, text.as_bytes())?;
+    }
+    verdict(&r, stop)
+}
+
+fn print_report(r: &FlightReport, track: &Path, n: usize) {
+    println!("wrote {} ({n} samples)", track.display());
+    print!("{r}");
+}
+
+/// The exit status of a flight.
+fn verdict(r: &FlightReport, stop: Stop) -> Result<()> {
+    let short: Vec<String> = r
+        .short_targets()
+        .iter()
+        .map(|t| format!("{} {:.2} s of {:.2} s", t.name, t.sensed_s, t.planned_s))
+        .collect();
+    match stop {
+        Stop::TelemetryLost => Err(Error::Link(LinkError::TelemetryLost {
+            secs: TELEMETRY_LOST.as_secs_f64(),
+        })),
+        Stop::Interrupted => Err(Error::FlightShort(format!(
+            "interrupted (Ctrl-C) after {:.1} s of the planned {:.1} s{}",
+            r.flight_time_s,
+            r.planned_time_s,
+            if short.is_empty() {
+                String::new()
+            } else {
+                format!("; less sensing time than planned: {}", short.join(", "))
+            }
+        ))),
+        Stop::Completed if !short.is_empty() => Err(Error::FlightShort(format!(
+            "less sensing time than planned: {}",
+            short.join(", ")
+        ))),
+        Stop::Completed => Ok(()),
+    }
+}
+
+/// Requests position telemetry, arms, selects the mission mode, starts.
+async fn start_mission(l: &Link, rx: &mut Messages, flavor: Flavor) -> Result<()> {
+    let cc = CommandConfig::default();
+    let mut ignore = |_: &MavHeader, _: &MavMessage| {};
+    if let Err(e) = command_long(
+        l,
+        rx,
+        MavCmd::MAV_CMD_SET_MESSAGE_INTERVAL,
+        [MSG_GLOBAL_POSITION_INT, 100_000.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+        cc,
+        &mut ignore,
+    )
+    .await
+    {
+        tracing::warn!("10 Hz GLOBAL_POSITION_INT not set ({e}); recording what the vehicle sends");
+    }
+    command_long(
+        l,
+        rx,
+        MavCmd::MAV_CMD_COMPONENT_ARM_DISARM,
+        [1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+        cc,
+        &mut ignore,
+    )
+    .await?;
+    command_long(
+        l,
+        rx,
+        MavCmd::MAV_CMD_DO_SET_MODE,
+        auto_mission_mode_params(flavor),
+        cc,
+        &mut ignore,
+    )
+    .await?;
+    command_long(
+        l,
+        rx,
+        MavCmd::MAV_CMD_MISSION_START,
+        [0.0; 7],
+        cc,
+        &mut ignore,
+    )
+    .await?;
+    Ok(())
+}
+
+/// Records until the last item is reached, Ctrl-C, or the telemetry stops.
+async fn record(rx: &mut Messages, rec: &mut Recorder) -> Result<Stop> {
+    let ctrl_c = tokio::signal::ctrl_c();
+    tokio::pin!(ctrl_c);
+    let mut tick = tokio::time::interval(Duration::from_millis(250));
+    rec.last_position = Instant::now();
+    loop {
+        tokio::select! {
+            m = rx.recv() => match m {
+                Some((h, m)) => {
+                    rec.on_message(&h, &m)?;
+                    if rec.done {
+                        return Ok(Stop::Completed);
+                    }
+                }
+                None => return Ok(Stop::TelemetryLost),
+            },
+            _ = &mut ctrl_c => {
+                tracing::warn!("Ctrl-C: recording stopped; the vehicle continues its mission");
+                return Ok(Stop::Interrupted);
+            }
+            _ = tick.tick() => {
+                if rec.last_position.elapsed() > TELEMETRY_LOST {
+                    return Ok(Stop::TelemetryLost);
+                }
+            }
+        }
+    }
+}
