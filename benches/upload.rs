@@ -3,7 +3,9 @@
 //! and with 30 % of the datagrams lost in each direction.
 //!
 //! `cargo bench --bench upload` (BENCH_REPS=N for the repetitions, default 7;
-//! the lossy case with the spec's timings, about a minute each, runs a third as often).
+//! the lossy case with the spec's timings, over a minute each, runs a third as
+//! often). Under `cargo test --all-targets` (no `--bench` argument) it only
+//! uploads once per flavour on a clean link, as a smoke test.
 //! Prints, per case, the median / min / max wall time of one
 //! `upload_and_verify` (MISSION_COUNT … MISSION_ACK, then the read-back).
 //!
@@ -41,10 +43,14 @@ fn fast() -> TransferConfig {
 }
 
 fn main() {
+    // `cargo bench` passes --bench; `cargo test --all-targets` runs this binary
+    // without it: then only one clean upload per flavour, as a smoke test.
+    let bench = std::env::args().any(|a| a == "--bench");
     let reps: usize = std::env::var("BENCH_REPS")
         .ok()
         .and_then(|s| s.parse().ok())
         .unwrap_or(7);
+    let reps = if bench { reps } else { 1 };
     let dir = tempfile::tempdir().unwrap();
     let plan = fig3_plan(dir.path());
     let rt = tokio::runtime::Builder::new_current_thread()
@@ -84,7 +90,7 @@ fn main() {
     ];
     for flavour in [Autopilot::Ardupilot, Autopilot::Px4] {
         let mission = load_mission(&plan, &MissionOptions::for_autopilot(flavour)).unwrap();
-        for case in &cases {
+        for case in cases.iter().take(if bench { cases.len() } else { 1 }) {
             let mut args = vec!["--flavor", flavour.as_str(), "--seed", "42"];
             args.extend_from_slice(&case.fake);
             let fake = Fake::start(&args);
