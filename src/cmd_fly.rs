@@ -116,6 +116,10 @@ struct Recorder {
     done: bool,
     bar: ProgressBar,
     items: usize,
+    /// Without a terminal (the bar is hidden): a progress line on the log every
+    /// 10 s of vehicle time; None when quiet.
+    log_every: Option<f64>,
+    next_log: f64,
 }
 
 impl Recorder {
@@ -156,6 +160,17 @@ impl Recorder {
                     "flying: item {}/{}, {:.1} s",
                     self.current, self.items, s.time_s
                 ));
+                if let Some(every) = self.log_every {
+                    if s.time_s >= self.next_log {
+                        tracing::info!(
+                            "flying: item {}/{}, {:.0} s elapsed",
+                            self.current,
+                            self.items,
+                            s.time_s
+                        );
+                        self.next_log = s.time_s + every;
+                    }
+                }
             }
             MavMessage::MISSION_CURRENT(c) => {
                 self.current = c.seq;
@@ -254,6 +269,9 @@ pub fn fly_cmd(a: &FlyArgs, quiet: bool) -> Result<()> {
             last_flush: Instant::now(),
             last_position: Instant::now(),
             done: false,
+            log_every: (!quiet && !std::io::IsTerminal::is_terminal(&std::io::stderr()))
+                .then_some(10.0),
+            next_log: 0.0,
             bar,
             items: mission.items.len(),
         };

@@ -472,3 +472,76 @@ pub fn clear_cmd(link: &LinkOpts, quiet: bool) -> Result<()> {
         Ok(())
     })?
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn it(seq: u16, frame: u8, command: u16, x: i32, y: i32, z: f32, current: u8) -> MissionItem {
+        MissionItem {
+            seq,
+            frame,
+            command,
+            current,
+            autocontinue: 1,
+            param1: 0.0,
+            param2: 0.0,
+            param3: 0.0,
+            param4: 0.0,
+            x,
+            y,
+            z,
+            mission_type: 0,
+        }
+    }
+
+    #[test]
+    fn downloaded_file_takes_home_and_normalises_current() {
+        // ArduPilot: item 0 is home (49.573 N, 11.027 E, 280 m AMSL); the vehicle
+        // marks item 2 as current, which the file does not keep.
+        let items = vec![
+            it(0, 0, 16, 495_730_000, 110_270_000, 280.0, 0),
+            it(1, 3, 22, 495_731_000, 110_271_000, 40.0, 0),
+            it(2, 3, 16, 495_732_000, 110_272_000, 40.0, 1),
+        ];
+        let f = downloaded_file(&items, Autopilot::Ardupilot, "udpout:h:1");
+        assert_eq!(f.item_count, 3);
+        assert_eq!(
+            (f.home.lat_deg, f.home.lon_deg, f.home.alt_amsl_m),
+            (49.573, 11.027, 280.0)
+        );
+        assert_eq!(f.altitude_m, 40.0);
+        let cur: Vec<u8> = f.items.iter().map(|j| j.item.current).collect();
+        assert_eq!(cur, [1, 0, 0]);
+        assert!(f.into_mission().check().is_ok());
+        // PX4: no home item; the first positioned item's lat/lon, altitude 0.
+        let f = downloaded_file(&items[1..], Autopilot::Px4, "udpout:h:1");
+        assert_eq!((f.home.lat_deg, f.home.lon_deg), (49.5731, 11.0271));
+    }
+
+    #[test]
+    fn signing_key_must_be_32_bytes() {
+        let dir = tempfile::tempdir().unwrap();
+        let ok = dir.path().join("ok.key");
+        std::fs::write(&ok, [7u8; 32]).unwrap();
+        assert_eq!(read_signing_key(&ok).unwrap(), [7u8; 32]);
+        let short = dir.path().join("short.key");
+        std::fs::write(&short, [7u8; 31]).unwrap();
+        let e = read_signing_key(&short).unwrap_err();
+        assert_eq!(e.exit_code(), 2);
+        assert!(
+            e.to_string().contains("exactly 32 bytes, this one has 31"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn link_options_checked() {
+        let mut o = LinkOpts::with_url("udpout:127.0.0.1:14550");
+        assert_eq!(o.transfer_config().unwrap(), TransferConfig::default());
+        o.heartbeat_timeout = f64::NAN;
+        assert_eq!(o.link_config(None).unwrap_err().exit_code(), 2);
+        o.timeout_ms = 0;
+        assert_eq!(o.transfer_config().unwrap_err().exit_code(), 2);
+    }
+}

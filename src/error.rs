@@ -67,3 +67,35 @@ impl Error {
 
 /// Result with the library's [`Error`].
 pub type Result<T, E = Error> = std::result::Result<T, E>;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::link::LinkError;
+
+    #[test]
+    fn link_and_flight_exit_codes() {
+        // The link error decides: 2 bad URL, 4 no heartbeat, 5 refused command.
+        let bad_url = Error::from(LinkError::BadUrl {
+            url: "x".into(),
+            reason: "y".into(),
+        });
+        assert_eq!(bad_url.exit_code(), 2);
+        let silent = Error::from(LinkError::NoHeartbeat {
+            url: "u".into(),
+            secs: 1.0,
+            hint: String::new(),
+        });
+        assert_eq!(silent.exit_code(), 4);
+        let refused = Error::from(LinkError::CommandRejected {
+            command: "MAV_CMD_COMPONENT_ARM_DISARM".into(),
+            result: "MAV_RESULT_DENIED".into(),
+        });
+        assert_eq!(refused.exit_code(), 5);
+        assert_eq!(
+            Error::from(LinkError::TelemetryLost { secs: 5.0 }).exit_code(),
+            4
+        );
+        assert_eq!(Error::FlightShort("t1".into()).exit_code(), 6);
+    }
+}

@@ -741,4 +741,118 @@ mod tests {
             other => panic!("{other:?}"),
         }
     }
+
+    use crate::link::transfer::{Transfer, TransferConfig, Upload};
+    use crate::mission::MissionItem;
+    use proptest::prelude::*;
+
+    /// Message ids of the mission protocol (what the decoder hands to a transfer).
+    const MISSION_IDS: [u32; 8] = [39, 40, 43, 44, 45, 47, 51, 73];
+
+    fn wp(seq: u16) -> MissionItem {
+        MissionItem {
+            seq,
+            frame: 3,
+            command: 16,
+            current: u8::from(seq == 0),
+            autocontinue: 1,
+            param1: 0.0,
+            param2: 1.0,
+            param3: 0.0,
+            param4: 0.0,
+            x: 495_730_000 + i32::from(seq),
+            y: 110_270_000,
+            z: 40.0,
+            mission_type: 0,
+        }
+    }
+
+    /// A MAVLink 2 frame with an arbitrary payload (length and bytes) for one
+    /// of the mission message ids, from system 1/1, as the reception task would
+    /// see it once the CRC passed.
+    fn frame(id_pick: usize, payload: &[u8], sys: u8) -> MAVLinkMessageRaw {
+        let mut raw = MAVLinkV2MessageRaw::new();
+        raw.serialize_message(
+            MavHeader {
+                system_id: u32::from(sys),
+                component_id: 1,
+                sequence: 0,
+            },
+            &MavMessage::HEARTBEAT(HEARTBEAT_DATA::default()),
+        );
+        let mut bytes = raw.into_inner();
+        let id = MISSION_IDS[id_pick % MISSION_IDS.len()];
+        bytes[1] = payload.len() as u8;
+        bytes[7..10].copy_from_slice(&id.to_le_bytes()[..3]);
+        bytes[10..10 + payload.len()].copy_from_slice(payload);
+        MAVLinkMessageRaw::V2(MAVLinkV2MessageRaw::from_bytes_unparsed(bytes))
+    }
+
+    #[test]
+    fn crafted_frame_decodes() {
+        // MISSION_REQUEST_INT (id 51, index 6) wire order: seq u16 LE, target
+        // system, target component, mission_type: seq 3 for 255/190.
+        let raw = frame(6, &[3, 0, 255, 190, 0], 1);
+        match decode(&raw).unwrap() {
+            MavMessage::MISSION_REQUEST_INT(d) => {
+                assert_eq!((d.seq, d.target_system, d.target_component), (3, 255, 190))
+            }
+            other => panic!("{other:?}"),
+        }
+        // MISSION_ACK (id 47, index 5): target 255/190, type 0 = ACCEPTED.
+        let raw = frame(5, &[255, 190, 0], 1);
+        assert!(matches!(decode(&raw).unwrap(), MavMessage::MISSION_ACK(_)));
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig { cases: 400, ..ProptestConfig::default() })]
+
+        /// Random byte strings through the decoder into an upload: never a
+        /// panic, and success only after an ACCEPTED MISSION_ACK from the
+        /// vehicle once every item was requested.
+        #[test]
+        fn random_frames_never_fake_an_upload(
+            frames in prop::collection::vec(
+                (0usize..8, prop::collection::vec(any::<u8>(), 0..60), prop::bool::weighted(0.9), 0u64..400),
+                0..120,
+            ),
+            n in 1u16..5,
+        ) {
+            let items: Vec<MissionItem> = (0..n).map(wp).collect();
+            let cfg = TransferConfig::default();
+            let mut up = Upload::new(&items, 1, 1, cfg).unwrap();
+            let mut now = Duration::ZERO;
+            up.start(now);
+            let mut requested = vec![false; usize::from(n)];
+            for (id, payload, from_vehicle, dt) in frames {
+                now += Duration::from_millis(dt);
+                let raw = frame(id, &payload, if from_vehicle { 1 } else { 7 });
+                let Ok(msg) = decode(&raw) else { continue };
+                let before = up.outcome().is_some();
+                let h = MavHeader { system_id: raw.system_id(), component_id: raw.component_id(), sequence: 0 };
+                let for_us = |t: u8| t == 255 || t == 0;
+                match &msg {
+                    MavMessage::MISSION_REQUEST_INT(d) if from_vehicle && for_us(d.target_system) && d.seq < n
+                        && d.mission_type == mavlink::dialects::ardupilotmega::MavMissionType::MAV_MISSION_TYPE_MISSION => {
+                        requested[usize::from(d.seq)] = true;
+                    }
+                    MavMessage::MISSION_REQUEST(d) if from_vehicle && for_us(d.target_system) && d.seq < n
+                        && d.mission_type == mavlink::dialects::ardupilotmega::MavMissionType::MAV_MISSION_TYPE_MISSION => {
+                        requested[usize::from(d.seq)] = true;
+                    }
+                    _ => {}
+                }
+                up.on_message(&h, &msg, now);
+                up.on_tick(now);
+                if !before {
+                    if let Some(Ok(())) = up.outcome() {
+                        let accepted = matches!(&msg, MavMessage::MISSION_ACK(a)
+                            if a.mavtype == mavlink::dialects::ardupilotmega::MavMissionResult::MAV_MISSION_ACCEPTED);
+                        prop_assert!(from_vehicle && accepted, "success without the vehicle's ACCEPTED ack: {:?}", msg);
+                        prop_assert!(requested.iter().all(|&r| r), "success before every item was requested");
+                    }
+                }
+            }
+        }
+    }
 }
