@@ -202,6 +202,9 @@ pub fn fly_cmd(a: &FlyArgs, quiet: bool) -> Result<()> {
         Some(p) => Some(Scenario::from_path(p)?),
         None => None,
     };
+    if let Some(sc) = &scenario {
+        check_scenario(&plan, sc)?;
+    }
     if !a.rest_speed.is_finite() || a.rest_speed <= 0.0 {
         return Err(Error::BadInput(format!(
             "--rest-speed {}: must be > 0",
@@ -304,6 +307,27 @@ pub fn fly_cmd(a: &FlyArgs, quiet: bool) -> Result<()> {
         crate::util::write_atomic(p, text.as_bytes())?;
     }
     verdict(&r, stop)
+}
+
+/// The scenario must be the plan's: same name, every planned target in it.
+fn check_scenario(plan: &Plan, sc: &Scenario) -> Result<()> {
+    if sc.mission.name != plan.scenario {
+        return Err(Error::BadInput(format!(
+            "--scenario is \"{}\", the plan was made for \"{}\"",
+            sc.mission.name, plan.scenario
+        )));
+    }
+    if let Some(t) = plan
+        .targets
+        .iter()
+        .find(|t| sc.target_index(&t.name).is_none())
+    {
+        return Err(Error::BadInput(format!(
+            "the plan senses target {} which the scenario does not have",
+            t.name
+        )));
+    }
+    Ok(())
 }
 
 fn print_report(r: &FlightReport, track: &Path, n: usize) {
@@ -413,5 +437,56 @@ async fn record(rx: &mut Messages, rec: &mut Recorder) -> Result<Stop> {
                 }
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::flight::TargetReport;
+
+    fn rep(sensed: f64) -> FlightReport {
+        FlightReport {
+            completed: true,
+            samples: 10,
+            takeoff_s: 16.0,
+            flight_time_s: 58.0,
+            planned_time_s: 55.0,
+            targets: vec![TargetReport {
+                name: "t1".into(),
+                planned_s: 1.0,
+                sensed_s: sensed,
+                centre: [150.0, 150.0],
+                radius_m: 5.0,
+                planned_snr_db: 6.686,
+                flown_snr_db: None,
+            }],
+            energy: None,
+            max_deviation_m: 0.1,
+            max_deviation_at_s: 3.0,
+            max_lag_s: 3.0,
+            max_lag_slot: Some(55),
+            gaps: vec![],
+            notes: vec![],
+        }
+    }
+
+    #[test]
+    fn verdicts_and_exit_codes() {
+        assert!(verdict(&rep(1.1), Stop::Completed).is_ok());
+        let e = verdict(&rep(0.4), Stop::Completed).unwrap_err();
+        assert_eq!(e.exit_code(), 6);
+        assert!(e.to_string().contains("t1 0.40 s of 1.00 s"), "{e}");
+        let e = verdict(&rep(1.1), Stop::Interrupted).unwrap_err();
+        assert_eq!(e.exit_code(), 6);
+        assert!(e
+            .to_string()
+            .contains("interrupted (Ctrl-C) after 58.0 s of the planned 55.0 s"));
+        assert_eq!(
+            verdict(&rep(1.1), Stop::TelemetryLost)
+                .unwrap_err()
+                .exit_code(),
+            4
+        );
     }
 }

@@ -229,3 +229,30 @@ fn interrupted_flight_reports_what_was_flown_and_exits_6() {
     // The vehicle keeps flying its mission: it is past the takeoff item.
     assert!(fake.store()["count"].as_u64() == Some(65));
 }
+
+#[test]
+fn fly_with_another_scenario_is_bad_input() {
+    // Checked before any link traffic: the URL is never opened.
+    let dir = tempfile::tempdir().unwrap();
+    let plan = fig3_plan(dir.path());
+    let text = std::fs::read_to_string(root().join("missions/paper-fig3.toml")).unwrap();
+    let other = dir.path().join("other.toml");
+    std::fs::write(
+        &other,
+        text.replace("name = \"paper-fig3\"", "name = \"other\""),
+    )
+    .unwrap();
+    let track = dir.path().join("t.csv");
+    let (p, t) = (plan.to_str().unwrap(), track.to_str().unwrap());
+    let mut args = fly_args(p, "udpout:127.0.0.1:9", "px4", t);
+    args.extend(["--scenario", other.to_str().unwrap()]);
+    let o = run_bin(&args, Duration::from_secs(60));
+    assert_eq!(o.code, 2, "{}", o.stderr);
+    assert!(
+        o.stderr
+            .contains("--scenario is \"other\", the plan was made for \"paper-fig3\""),
+        "{}",
+        o.stderr
+    );
+    assert!(!track.exists(), "nothing written");
+}

@@ -271,3 +271,29 @@ fn interrupted_and_empty_tracks_do_not_panic() {
     assert!(!r.targets[0].short() && r.targets[1].short());
     assert!(format!("{r}").contains("INTERRUPTED"));
 }
+
+#[test]
+fn start_away_from_q_i_is_a_gap() {
+    let (sc, plan, m) = fig3();
+    // The whole flight 20 m north of the plan: took off 20 m from q_I, the
+    // path 20 m away, neither target within 5 m.
+    let track = perfect_track(&plan, &m, 0.0, [0.0, 20.0]);
+    let r = report(
+        &plan,
+        &m,
+        Some(&sc),
+        &track,
+        done(55.0),
+        &ReportConfig::default(),
+    )
+    .unwrap();
+    assert!(
+        r.gaps
+            .iter()
+            .any(|g| g.starts_with("the vehicle took off 20.0 m from the plan's start")),
+        "{:?}",
+        r.gaps
+    );
+    assert!((r.max_deviation_m - 20.0).abs() < 1e-6);
+    assert_eq!(r.short_targets().len(), 2);
+}
