@@ -22,7 +22,26 @@ use std::time::{Duration, Instant};
 
 use common::{fig3_plan, Fake};
 use isac_planner::link::{upload_and_verify, Link, LinkConfig, TransferConfig};
-use isac_planner::mission::{load_mission, Autopilot, MissionOptions};
+use isac_planner::mission::{load_mission, Autopilot, MissionItem, MissionOptions};
+
+/// `n` items: the mission's items up to its TAKEOFF, then its later items
+/// again and again (seq renumbered). The "110-item mission" is larger
+/// than the heuristic fig3 mission (66 items), so it is measured as well.
+fn stretched(items: &[MissionItem], n: usize) -> Vec<MissionItem> {
+    let k = items
+        .iter()
+        .position(|i| i.command == 22)
+        .map_or(0, |t| t + 1);
+    let mut v: Vec<MissionItem> = items[..k].to_vec();
+    let rest = &items[k..];
+    while v.len() < n {
+        let mut it = rest[(v.len() - k) % rest.len()].clone();
+        it.seq = v.len() as u16;
+        it.current = 0;
+        v.push(it);
+    }
+    v
+}
 
 struct Case {
     name: &'static str,
@@ -89,27 +108,32 @@ fn main() {
         },
     ];
     for flavour in [Autopilot::Ardupilot, Autopilot::Px4] {
-        let mission = load_mission(&plan, &MissionOptions::for_autopilot(flavour)).unwrap();
-        for case in cases.iter().take(if bench { cases.len() } else { 1 }) {
-            let mut args = vec!["--flavor", flavour.as_str(), "--seed", "42"];
-            args.extend_from_slice(&case.fake);
-            let fake = Fake::start(&args);
-            let reps = (reps / case.reps_div).max(1);
-            let mut times = Vec::with_capacity(reps);
-            rt.block_on(async {
-                let link = Link::connect(LinkConfig::new(fake.url())).await.unwrap();
-                for _ in 0..reps {
-                    let t0 = Instant::now();
-                    upload_and_verify(&link, &mission.items, &case.cfg)
-                        .await
-                        .unwrap_or_else(|e| panic!("{}: {e}\n{}", case.name, fake.log_tail()));
-                    times.push(t0.elapsed().as_secs_f64());
-                }
-            });
-            times.sort_by(f64::total_cmp);
-            println!(
+        let fig3 = load_mission(&plan, &MissionOptions::for_autopilot(flavour))
+            .unwrap()
+            .items;
+        let long = stretched(&fig3, 110);
+        let runs = [(&fig3, cases.len()), (&long, 2)];
+        for (items, n_cases) in runs {
+            for case in cases.iter().take(if bench { n_cases } else { 1 }) {
+                let mut args = vec!["--flavor", flavour.as_str(), "--seed", "42"];
+                args.extend_from_slice(&case.fake);
+                let fake = Fake::start(&args);
+                let reps = (reps / case.reps_div).max(1);
+                let mut times = Vec::with_capacity(reps);
+                rt.block_on(async {
+                    let link = Link::connect(LinkConfig::new(fake.url())).await.unwrap();
+                    for _ in 0..reps {
+                        let t0 = Instant::now();
+                        upload_and_verify(&link, items, &case.cfg)
+                            .await
+                            .unwrap_or_else(|e| panic!("{}: {e}\n{}", case.name, fake.log_tail()));
+                        times.push(t0.elapsed().as_secs_f64());
+                    }
+                });
+                times.sort_by(f64::total_cmp);
+                println!(
                 "upload+verify {:3} items, {:9}, {:24}: median {:7.3} s  min {:7.3} s  max {:7.3} s  ({} runs)",
-                mission.items.len(),
+                items.len(),
                 flavour.as_str(),
                 case.name,
                 times[times.len() / 2],
@@ -117,6 +141,7 @@ fn main() {
                 times[times.len() - 1],
                 reps
             );
+            }
         }
     }
 }
