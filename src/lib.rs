@@ -4,6 +4,9 @@
 //!
 //! Data flows one way: [`scenario`] → [`model`] → [`optimize`] → [`plan`] →
 //! [`mission`] → [`link`]. A module uses what is upstream of it, never downstream.
+//! [`flight`] holds a flown track against its plan (plan, mission, model,
+//! scenario; no I/O, no link); [`cli`], [`cmd_link`] and [`cmd_fly`] are the
+//! orchestrators of the commands and may use everything.
 
 pub mod cli;
 pub mod cmd_fly;

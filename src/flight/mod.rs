@@ -5,7 +5,7 @@
 //! # What is compared, and the choices made
 //!
 //! - **The mission window.** The slot model starts at q_I already at the
-//!   altitude H (q[0] = start, slot 1 flies from there). A real vehicle first
+//!   altitude H (q\[0\] = start, slot 1 flies from there). A real vehicle first
 //!   takes off and climbs: that part is reported on its own (time, and energy
 //!   at hover power as a lower bound) and left out of every comparison. The
 //!   window starts at the first sample whose current item is past the TAKEOFF
@@ -14,13 +14,13 @@
 //! - **Sensing time** of target e: the time the vehicle spends *at rest*
 //!   (horizontal speed ≤ [`ReportConfig::rest_speed_mps`], 0.5 m/s) within the
 //!   hover radius D of the target (C7: |q − d_e| ≤ D in a sensing slot, whose
-//!   v[n] = 0), within the window. Each sample counts for half the time to its
+//!   v\[n\] = 0), within the window. Each sample counts for half the time to its
 //!   neighbours (midpoint rule; a gap longer than 1 s counts 1 s at most).
 //!   Planned: the target's sensing slots × δt. Without the scenario the target
 //!   positions and radii are unknown: the centre is then the planned hover point
-//!   (the sensing slots' q[n−1]) and the radius the mission's acceptance radius.
-//! - **Sensing SNR** with the flown positions (C4, Γ_e = Σ_n c_e(q) aᴴ R[n] a
-//!   with R[n] = Σ_k w_k w_kᴴ of the planned beams, [`sensing_snr`]): the
+//!   (the sensing slots' q\[n−1\]) and the radius the mission's acceptance radius.
+//! - **Sensing SNR** with the flown positions (C4, Γ_e = Σ_n c_e(q) aᴴ R\[n\] a
+//!   with R\[n\] = Σ_k w_k w_kᴴ of the planned beams, [`sensing_snr`]): the
 //!   at-rest-in-radius samples, in time order, are cut into pieces of δt; the
 //!   i-th piece gets the beams of the target's i-th planned sensing slot, and
 //!   each sample adds its SNR at the flown position and altitude times the
@@ -32,9 +32,9 @@
 //! - **Flight time** of the window versus T = N·δt.
 //! - **Energy**: Σ P(|v|)·Δt over the window with Zeng's P(V)
 //!   ([`propulsion_power`], horizontal speed of the telemetry) versus the plan's
-//!   propulsion energy Σ_n P(|v[n]|)·δt. Needs the scenario's rotor.
+//!   propulsion energy Σ_n P(|v\[n\]|)·δt. Needs the scenario's rotor.
 //! - **Path deviation**: the largest horizontal distance between a sample of
-//!   the window and the planned path, the polyline q[0], q[1], …, q[N].
+//!   the window and the planned path, the polyline q\[0\], q\[1\], …, q\[N\].
 //! - **Gaps**: the report explains where the flight departs from the plan —
 //!   time spent in takeoff, a start away from q_I, and where the vehicle fell
 //!   behind the planned schedule (per slot: the time the slot's mission item
@@ -276,7 +276,7 @@ fn segment_distance(p: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {
     horizontal_distance(p, [a[0] + t * d[0], a[1] + t * d[1]])
 }
 
-/// The planned path q[0], …, q[N].
+/// The planned path q\[0\], …, q\[N\].
 fn planned_path(plan: &Plan) -> Vec<[f64; 2]> {
     let mut p: Vec<[f64; 2]> = plan.slots.iter().map(|s| s.position).collect();
     p.push(plan.end);
