@@ -211,6 +211,26 @@ fn mission_json_file_uploads_with_its_own_flavour() {
     assert_stored(&fake, &mission_items(&f.px4), "px4", 1);
 }
 
+#[test]
+fn plan_without_autopilot_takes_the_vehicles_flavour() {
+    let f = fig3();
+    for flavour in FLAVOURS {
+        let fake = Fake::start(&["--flavor", flavour]);
+        let o = run_bin(
+            &["upload", f.plan.to_str().unwrap(), "--connect", &fake.url()],
+            LIMIT,
+        );
+        let want = mission_items(f.mission(flavour));
+        assert_verified(&o, want.len());
+        assert!(
+            o.stdout.contains(&format!("({flavour} flavour)")),
+            "{}",
+            o.stdout
+        );
+        assert_stored(&fake, &want, flavour, 1);
+    }
+}
+
 /// A valid `isac-mission/1` PX4 file of `n` items: takeoff, then waypoints with
 /// a speed change every 7th item, made from the fig3 mission's items.
 fn big_mission(f: &Fig3, n: usize, dir: &Path) -> PathBuf {
