@@ -66,13 +66,17 @@ pub enum Command {
         /// plan.mission.json) into this directory.
         #[arg(long)]
         export: Option<PathBuf>,
-        /// Autopilot flavour of the --export files.
+        /// Autopilot flavour of the --export files (and of --upload).
         #[arg(long, value_enum, default_value = "ardupilot")]
         autopilot: Autopilot,
         /// Also draw the plan into --out: plan-trajectory, plan-speed-power
         /// and plan-transmit-power, each .svg and .png.
         #[arg(long)]
         plots: bool,
+        /// Upload and verify the plan's mission to the vehicle at this MAVLink URL
+        /// (default link settings; use `upload` for signing and timings).
+        #[arg(long, value_name = "URL")]
+        upload: Option<String>,
     },
     /// Write a plan's mission as a QGroundControl .plan, a QGC WPL 110 file,
     /// or the MISSION_ITEM_INT items as JSON.
@@ -130,6 +134,43 @@ pub enum Command {
         )]
         schemes: Vec<Scheme>,
     },
+    /// Upload a plan's (or an isac-mission/1 file's) mission over MAVLink and
+    /// verify it by reading it back.
+    Upload {
+        /// plan.json or an isac-mission/1 JSON file (`export --format json`).
+        plan: PathBuf,
+        /// Mission flavour (default: the mission file's, else the vehicle's).
+        #[arg(long, value_enum)]
+        autopilot: Option<Autopilot>,
+        /// What the vehicle does after the last waypoint (plans only).
+        #[arg(long, value_enum, default_value = "hold")]
+        finish: Finish,
+        /// Do not read the mission back to compare it.
+        #[arg(long)]
+        no_verify: bool,
+        #[command(flatten)]
+        link: crate::cmd_link::LinkOpts,
+    },
+    /// Read the vehicle's mission and write it as isac-mission/1 JSON.
+    Download {
+        /// Output file (written atomically).
+        #[arg(short = 'o', long = "out")]
+        out: PathBuf,
+        /// Mission flavour (default: the vehicle's heartbeat).
+        #[arg(long, value_enum)]
+        autopilot: Option<Autopilot>,
+        #[command(flatten)]
+        link: crate::cmd_link::LinkOpts,
+    },
+    /// Clear the vehicle's mission.
+    Clear {
+        #[command(flatten)]
+        link: crate::cmd_link::LinkOpts,
+    },
+    /// Upload and verify a plan, arm, start the mission, record the flight to a
+    /// CSV track and report it against the plan (exit 6 if a target got less
+    /// sensing time than planned).
+    Fly(crate::cmd_fly::FlyArgs),
 }
 
 /// Runs one command.
@@ -143,6 +184,7 @@ pub fn run(cli: &Cli) -> Result<()> {
             export,
             autopilot,
             plots,
+            upload,
         } => plan(
             scenario,
             out,
@@ -150,6 +192,7 @@ pub fn run(cli: &Cli) -> Result<()> {
             export.as_deref(),
             *autopilot,
             *plots,
+            upload.as_deref(),
             cli.quiet,
         ),
         Command::Export {
@@ -175,6 +218,20 @@ pub fn run(cli: &Cli) -> Result<()> {
             snr_db,
             schemes,
         } => crate::cmd_figures::figures(scenario, out, snr_db, schemes, cli.quiet),
+        Command::Upload {
+            plan,
+            autopilot,
+            finish,
+            no_verify,
+            link,
+        } => crate::cmd_link::upload_cmd(plan, *autopilot, *finish, *no_verify, link, cli.quiet),
+        Command::Download {
+            out,
+            autopilot,
+            link,
+        } => crate::cmd_link::download_cmd(out, *autopilot, link, cli.quiet),
+        Command::Clear { link } => crate::cmd_link::clear_cmd(link, cli.quiet),
+        Command::Fly(args) => crate::cmd_fly::fly_cmd(args, cli.quiet),
     }
 }
 
@@ -244,6 +301,7 @@ fn plan(
     export: Option<&Path>,
     autopilot: Autopilot,
     plots: bool,
+    upload: Option<&str>,
     quiet: bool,
 ) -> Result<()> {
     let sc = Scenario::from_path(scenario)?;
@@ -298,6 +356,9 @@ fn plan(
                 println!("wrote {}", f.display());
             }
         }
+    }
+    if let Some(url) = upload {
+        crate::cmd_link::upload_plan(&plan, autopilot, url, quiet)?;
     }
     Ok(())
 }

@@ -4,15 +4,21 @@
 //!
 //! Data flows one way: [`scenario`] → [`model`] → [`bound`] → [`optimize`] → [`plan`] →
 //! [`mission`] → [`link`]. A module uses what is upstream of it, never downstream.
-//! [`figures`] draws plans (downstream of [`plan`]); [`cli`] and
-//! [`cmd_figures`] are the orchestrators that may use everything.
+//! [`planner`] runs the schemes (optimize → evaluate → plan). [`figures`]
+//! draws plans (downstream of [`plan`]). [`flight`] holds a flown track
+//! against its plan (plan, mission, model, scenario; no I/O, no link).
+//! [`cli`], [`cmd_figures`], [`cmd_link`] and [`cmd_fly`] are the
+//! orchestrators of the commands and may use everything.
 
 pub mod bound;
 pub mod cli;
 pub mod cmd_figures;
+pub mod cmd_fly;
+pub mod cmd_link;
 pub mod error;
 pub mod evaluate;
 pub mod figures;
+pub mod flight;
 pub mod link;
 pub mod mission;
 pub mod model;

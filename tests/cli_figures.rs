@@ -477,10 +477,9 @@ fn plan_plots_draws_the_plan() {
     assert!(dir.path().join("plan.json").is_file());
 }
 
-/// The paper's comparison: needs the real schemes (issues 3/4). Remove the
-/// `#[ignore]` when `plan --scheme proposed|baseline1|baseline2` exist.
+/// The paper's comparison on the real schemes: every point filled, each
+/// column non-decreasing, proposed ≤ both baselines.
 #[test]
-#[ignore = "needs the proposed, baseline1 and baseline2 schemes (issues 3/4)"]
 fn proposed_is_below_both_baselines_at_every_threshold() {
     let dir = tempfile::tempdir().unwrap();
     // Default --schemes: the paper's three.
