@@ -532,7 +532,12 @@ pub fn sca_point_from_covariances(
         let mut m_n = Vec::with_capacity(hb.len());
         let mut p_n = Vec::with_capacity(hb.len());
         for (k, g) in gains.iter().enumerate() {
-            let f = 1.0 + g.iter().enumerate().filter(|(i, _)| *i != k).map(|(_, v)| v).sum::<f64>();
+            let f = 1.0
+                + g.iter()
+                    .enumerate()
+                    .filter(|(i, _)| *i != k)
+                    .map(|(_, v)| v)
+                    .sum::<f64>();
             m_n.push(g[k] / f);
             p_n.push(f);
         }
@@ -632,8 +637,7 @@ pub fn solve_p2(sc: &Scenario, init: &Decision, opts: &P2Options) -> Result<P2Re
         // The propulsion part is constant in P2: converge on the transmit part
         // (relative), or stop once a round gains less than `min_gain_w`.
         let change = (prev_obj - tx).abs();
-        let converged =
-            change <= opts.rel_tol * tx.abs().max(1e-300) || change <= opts.min_gain_w;
+        let converged = change <= opts.rel_tol * tx.abs().max(1e-300) || change <= opts.min_gain_w;
         prev_obj = tx;
         last = Some((sol.x, lay, n_psd));
         if converged && binary {
@@ -641,11 +645,38 @@ pub fn solve_p2(sc: &Scenario, init: &Decision, opts: &P2Options) -> Result<P2Re
         }
     }
     let (x, lay, n_psd) = last.ok_or_else(|| Error::Internal("P2 ran no round".into()))?;
+    // C11: a fractional α left after the last round would silently drop (or
+    // keep) a sensing slot whose W̃ the SDP only partly paid for.
+    let fractional: Vec<String> = lay
+        .cand
+        .iter()
+        .enumerate()
+        .flat_map(|(slot, cs)| {
+            cs.iter()
+                .map(|c| (c.0, alpha_value(c.1, &x)))
+                .filter(|(_, a)| *a >= 1e-4 && *a <= 1.0 - 1e-4)
+                .map(move |(e, a)| {
+                    format!("slot {} target {} α = {a:.4}", slot + 1, sc.targets[e].name)
+                })
+        })
+        .collect();
+    if !fractional.is_empty() {
+        return Err(Error::Solver(format!(
+            "P2: sensing indicators not binary after {} SCA round(s) ({}); the SCA start point's schedule αᵗ decides which slots the penalty drives to 1",
+            rounds.len(),
+            fractional.join(", ")
+        )));
+    }
     let covariances = covariances_of(&lay, &x);
     let sensing: Vec<Option<usize>> = lay
         .cand
         .iter()
-        .map(|cs| cs.iter().filter(|c| alpha_value(c.1, &x) > 0.5).map(|c| c.0).next())
+        .map(|cs| {
+            cs.iter()
+                .filter(|c| alpha_value(c.1, &x) > 0.5)
+                .map(|c| c.0)
+                .next()
+        })
         .collect();
     let (beams, sensing_beams, worst, raw_worst, randomised) =
         extract_beams(sc, &geo, &covariances, &sensing);
@@ -746,7 +777,9 @@ fn extract_beams(
         let mut slot_ratio = 1.0f64;
         let mut sb = None;
         if sensing[n].is_some() {
-            let mut res: CMat = ws.iter().fold(CMat::zeros(sc.m(), sc.m()), |acc, w| acc + w);
+            let mut res: CMat = ws
+                .iter()
+                .fold(CMat::zeros(sc.m(), sc.m()), |acc, w| acc + w);
             for v in &b {
                 res -= v * v.adjoint();
             }
@@ -909,5 +942,337 @@ mod tests {
             assert!((p - want).abs() <= 1e-4 * want, "slot {n}: {p} vs {want}");
         }
         assert!(r.rank_one_worst_ratio > 0.999);
+    }
+
+    /// Trace of a complex matrix (real part).
+    fn tr(w: &CMat) -> f64 {
+        (0..w.nrows()).map(|i| w[(i, i)].re).sum()
+    }
+
+    #[test]
+    fn two_orthogonal_users_decouple_into_single_user_answers() {
+        // Half-wavelength ULA: a_m = exp(jπ m cosθ), m = 0..M−1, so
+        // a₁ᴴa₂ = Σ_m exp(jπ m (c₂ − c₁)) = 0 iff M(c₂ − c₁)/2 is a non-zero
+        // integer (mod M): with M = 6, c₂ − c₁ = −1/3 works. Hover at (0, 0),
+        // H = 40: user 1 straight below (c₁ = 1, d₁ = 40 m), user 2 at
+        // r = H·√(1/c₂² − 1) = 40·√(9/4 − 1) = 20√5 = 44.72 m (c₂ = 2/3, d₂ = 60 m).
+        // With h₁ ⟂ h₂, W_k = P_k h_k h_kᴴ/‖h_k‖² causes no interference, and
+        // interference only lowers an SINR, so each user needs exactly its
+        // single-user power (2^R − 1)σ²/‖h_k‖² per slot (R = 1, σ² = 1e-14 W):
+        // ‖h₁‖² = M β₀²/d₁² = 6e-6/1600 = 3.75e-9  → P₁ = 2.6667e-6 W,
+        // ‖h₂‖² = 6e-6/3600 = 1.6667e-9            → P₂ = 6.0e-6 W.
+        let r2 = 20.0 * 5f64.sqrt();
+        let sc = scenario(&[([0.0, 0.0], 1.0), ([r2, 0.0], 1.0)], false, 4);
+        let q = [0.0, 0.0];
+        let h1 = user_channel(q, [0.0, 0.0], 40.0, 6, 0.5, sc.beta0());
+        let h2 = user_channel(q, [r2, 0.0], 40.0, 6, 0.5, sc.beta0());
+        let overlap = h1.dotc(&h2).norm() / (h1.norm() * h2.norm());
+        assert!(overlap <= 1e-9, "channels not orthogonal: {overlap}");
+        assert!((h1.norm_squared() - 3.75e-9).abs() <= 1e-9 * 3.75e-9);
+        let d = hover_decision(&sc, q, 4);
+        let r = solve_p2(&sc, &d, &P2Options::default()).unwrap();
+        let want = [1e-14 * 1600.0 / 6e-6, 1e-14 * 3600.0 / 6e-6];
+        for (n, ws) in r.covariances.iter().enumerate() {
+            for (k, w) in ws.iter().enumerate() {
+                let p = tr(w);
+                assert!(
+                    (p - want[k]).abs() <= 1e-4 * want[k],
+                    "slot {n}, user {k}: {p} vs {want:?}"
+                );
+            }
+        }
+        // The extracted beams keep the users apart as well: each user's rate
+        // in every slot is R = 1 (SINR 1) with its own power.
+        for (n, bs) in r.decision.beams.iter().enumerate() {
+            for (k, h) in [&h1, &h2].into_iter().enumerate() {
+                let g = sinr(h, bs, k, None, 1e-14);
+                assert!(g >= 1.0 - 1e-4, "slot {n}, user {k}: SINR {g}");
+                let p = bs[k].norm_squared();
+                assert!(
+                    (p - want[k]).abs() <= 1e-4 * want[k],
+                    "slot {n}, user {k}: {p}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn sensing_slot_meets_c3_and_c4() {
+        // One slot hovering straight above target t1 (150, 150), sensing it
+        // (α starts at 1, as the heuristic's hover slot), one user 30 m away
+        // (R = 1). R_d = (P_d/M) a₀a₀ᴴ, P_d = 1 W, M = 6.
+        // C3: min Tr(W) over ‖W − R_d‖_F ≤ 0.1·P_d, W ⪰ 0 is W = 0.9·R_d (R_d is
+        // rank one, so any component off a₀ must be ⪰ 0 and only adds trace):
+        // Tr = 0.9 W, ‖W − R_d‖_F = 0.1 W (C3 binds).
+        // The user comes for free: |a₀ᴴa_u|² = (sin(0.6π)/sin(0.1π))² = 9.47 at
+        // cos θ = 0.8, so its SNR from 0.9·R_d is 4e-10·0.15·9.47/1e-14 = 5.7e4 ≫ 1.
+        // C4: SNR = 0.9·ϑβ₀² P_d M/(16π H⁴ σ_e²) = 0.9·4.66274 = 4.196 ≥ 1 (0 dB).
+        // Expected: α = 1, Σ_k Tr W_k = 0.9 W (1e-4 relative),
+        // ‖Σ_k W_k − R_d‖_F ≤ 0.1·P_d (1e-6 relative) and SNR ≥ 1, for the SDP's W
+        // and for the extracted beams plus the sensing beam alike.
+        let mut sc = scenario(&[([180.0, 150.0], 1.0)], true, 1);
+        sc.targets.truncate(1);
+        let q = sc.targets[0].position;
+        let mut d = hover_decision(&sc, q, 1);
+        d.sensing = vec![Some(0)];
+        let r = solve_p2(&sc, &d, &P2Options::default()).unwrap();
+        assert_eq!(r.decision.sensing, vec![Some(0)]);
+        let m = sc.m();
+        let r_d = desired_covariance(m, 0.5, sc.p_d_w());
+        let bound = 0.1 * sc.p_d_w() * (1.0 + 1e-6);
+        let th = 1.0;
+        let snr = |cov: &CMat| {
+            crate::model::sensing::sensing_snr(
+                q,
+                q,
+                40.0,
+                m,
+                0.5,
+                1.0,
+                sc.beta0(),
+                sc.sensing_noise_w(),
+                cov,
+            )
+        };
+        let sdp: CMat = r.covariances[0]
+            .iter()
+            .fold(CMat::zeros(m, m), |acc, w| acc + w);
+        let mut beams: CMat = r.decision.beams[0]
+            .iter()
+            .fold(CMat::zeros(m, m), |acc, w| acc + w * w.adjoint());
+        if let Some(s) = &r.decision.sensing_beams[0] {
+            beams += s * s.adjoint();
+        }
+        assert!((tr(&sdp) - 0.9).abs() <= 1e-4 * 0.9, "Tr ΣW = {}", tr(&sdp));
+        for (what, cov) in [("SDP", &sdp), ("extracted", &beams)] {
+            let dev = crate::model::sensing::frobenius(&(cov - &r_d));
+            assert!(dev <= bound, "{what}: ‖ΣW − R_d‖_F = {dev} > {bound}");
+            let g = snr(cov);
+            assert!(g >= th * (1.0 - 1e-6), "{what}: SNR {g} < {th}");
+        }
+        assert!(r.randomised_slots.is_empty(), "{:?}", r.randomised_slots);
+    }
+
+    #[test]
+    fn fractional_alpha_is_an_error_not_a_dropped_target() {
+        // The hover slot of the previous test, but the SCA starts from αᵗ = 0
+        // (no sensing in the start point). C4 (SNR ≥ 1) then only needs
+        // α ≥ 1/(4.66274·1.1) = 0.195 (W̃ ⪯ W near 1.1·α R_d), and the
+        // penalty τ(1 − 2αᵗ)α is positive for αᵗ < ½, so every round keeps α
+        // at that fractional floor: P2 must say so, not return a schedule
+        // without the target (α < ½ rounds to "not sensed", breaking C4).
+        let mut sc = scenario(&[([180.0, 150.0], 1.0)], true, 1);
+        sc.targets.truncate(1);
+        let d = hover_decision(&sc, sc.targets[0].position, 1);
+        match solve_p2(&sc, &d, &P2Options::default()) {
+            Err(Error::Solver(msg)) => {
+                assert!(msg.contains("not binary"), "{msg}");
+                assert!(msg.contains("slot 1 target t1"), "{msg}");
+            }
+            other => panic!("expected a non-binary α error, got {other:?}"),
+        }
+    }
+
+    #[test]
+    fn unreachable_rate_is_infeasible_naming_the_user() {
+        // u2 asks for 40 bps/Hz. Even all of P_max = 10 W on u2 alone, 30 m
+        // from the hover point (d = 50 m, ‖h‖² = 6e-6/2500 = 2.4e-9), gives
+        // log2(1 + 10·2.4e-9/1e-14) = log2(2.4e6 + 1) = 21.19 bps/Hz < 40:
+        // Error::Infeasible naming u2 (and not u1, whose 1 bps/Hz is reachable).
+        let sc = scenario(&[([-30.0, 0.0], 1.0), ([30.0, 0.0], 40.0)], false, 3);
+        let d = hover_decision(&sc, [0.0, 0.0], 3);
+        match solve_p2(&sc, &d, &P2Options::default()) {
+            Err(Error::Infeasible(msg)) => {
+                assert!(msg.contains("user u2"), "{msg}");
+                assert!(!msg.contains("u1"), "{msg}");
+                assert!(msg.contains("21.19"), "{msg}");
+            }
+            other => panic!("expected Error::Infeasible, got {other:?}"),
+        }
+    }
+
+    /// The slack values of a block's rows at `x`.
+    fn slacks(b: &Block, x: &[f64]) -> Vec<f64> {
+        b.slacks.iter().map(|e| e.eval(x)).collect()
+    }
+
+    fn assert_close(got: &[f64], want: &[f64]) {
+        assert_eq!(got.len(), want.len(), "{got:?} vs {want:?}");
+        for (g, w) in got.iter().zip(want) {
+            assert!((g - w).abs() <= 1e-12, "{got:?} vs {want:?}");
+        }
+    }
+
+    /// A 1×1 "Hermitian" variable: one real entry at index `i`.
+    fn scalar(i: usize) -> HermVar {
+        HermVar { start: i, m: 1 }
+    }
+
+    /// Sets a 2×2 Hermitian variable to [[a, b + jc], [b − jc, d]] in x.
+    fn set2(x: &mut [f64], w: HermVar, a: f64, b: f64, c: f64, d: f64) {
+        x[w.re(0, 0)] = a;
+        x[w.re(0, 1)] = b;
+        x[w.im(0, 1)] = c;
+        x[w.re(1, 1)] = d;
+    }
+
+    /// [[a, b + jc], [b − jc, d]]
+    fn herm2(a: f64, b: f64, c: f64, d: f64) -> CMat {
+        CMat::from_row_slice(
+            2,
+            2,
+            &[
+                Complex64::new(a, 0.0),
+                Complex64::new(b, c),
+                Complex64::new(b, -c),
+                Complex64::new(d, 0.0),
+            ],
+        )
+    }
+
+    use clarabel::solver::SupportedConeT;
+
+    #[test]
+    fn c1_block_hand_value() {
+        // W'_1 = diag(1, 2), W'_2 = diag(0.5, 0.5), ω = 2, P_max = 10:
+        // slack = P_max − ω Σ Tr(W'_k) = 10 − 2·(3 + 1) = 2, one ≥ 0 row.
+        let (w1, w2) = (HermVar { start: 0, m: 2 }, HermVar { start: 4, m: 2 });
+        let mut x = vec![0.0; 8];
+        set2(&mut x, w1, 1.0, 0.3, -0.2, 2.0);
+        set2(&mut x, w2, 0.5, 0.0, 0.7, 0.5);
+        let b = c1_block(&[w1, w2], 10.0, 2.0);
+        assert!(matches!(b.cone, SupportedConeT::NonnegativeConeT(1)));
+        assert_close(&slacks(&b, &x), &[2.0]);
+    }
+
+    #[test]
+    fn c2a_block_tight_at_point_conservative_elsewhere() {
+        // x² ≤ 2y as the cone (y/2 + 1, x, y/2 − 1) with x = μ' + φ',
+        // y = Tr(W H̄)/(st) + μ'ᵗμ' + φ'ᵗφ' − ½(μ'ᵗ² + φ'ᵗ²).
+        // H̄ = [4], s = 2, t = 1, point (μ'ᵗ, φ'ᵗ) = (1, 1).
+        // (a) W = 0.5: Tr/(st) = 1, μ' = φ' = 1: y = 1 + 1 + 1 − 1 = 2, x = 2,
+        //     slacks (2, 2, 0): on the cone's boundary (μ'φ' = Tr/(st) is tight).
+        // (b) W = 1: Tr/(st) = 2, μ' = 2, φ' = 1 (μ'φ' = 2 holds exactly), but the
+        //     bound subtracts ½(μ' − 1)² = ½: y = 2 + 2 + 1 − 1 = 4, x = 3,
+        //     slacks (3, 3, 1), 3² − 3² − 1² = −1 < 0: rejected (conservative).
+        let (w, mu, phi) = (scalar(0), 1, 2);
+        let hbar = CMat::from_element(1, 1, Complex64::new(4.0, 0.0));
+        let b = c2a_block(w, &hbar, mu, phi, 1.0, 1.0, 1.0, 2.0);
+        assert!(matches!(b.cone, SupportedConeT::SecondOrderConeT(3)));
+        assert_close(&slacks(&b, &[0.5, 1.0, 1.0]), &[2.0, 2.0, 0.0]);
+        let s = slacks(&b, &[1.0, 2.0, 1.0]);
+        assert_close(&s, &[3.0, 3.0, 1.0]);
+        assert!(s[0] * s[0] - s[1] * s[1] - s[2] * s[2] < 0.0);
+    }
+
+    #[test]
+    fn c2b_block_hand_value() {
+        // Users 0 and 1 with scalar W (x0, x1), φ' = x2, H̄_0 = [3], s = 2:
+        // slack = φ' − 1/s − Tr(W_1 H̄_0)/s = 3 − 0.5 − 3·1/2 = 1 at x = (5, 1, 3);
+        // user 0's own W does not enter (x0 = 5 or 50 gives the same).
+        let hbar = CMat::from_element(1, 1, Complex64::new(3.0, 0.0));
+        let b = c2b_block(&[scalar(0), scalar(1)], 0, &hbar, 2, 2.0);
+        assert!(matches!(b.cone, SupportedConeT::NonnegativeConeT(1)));
+        assert_close(&slacks(&b, &[5.0, 1.0, 3.0]), &[1.0]);
+        assert_close(&slacks(&b, &[50.0, 1.0, 3.0]), &[1.0]);
+    }
+
+    #[test]
+    fn c2c_log_block_is_boundary_at_the_log() {
+        // r ≤ ln(1 + t·μ') as (r, 1, 1 + t·μ') in {(x, y, z): y·exp(x/y) ≤ z}.
+        // t = 3, μ' = 1, r = ln 4: rows (ln 4, 1, 4), exp(ln 4) = 4 = z (boundary);
+        // r = 1 < ln 4 is inside (e < 4).
+        let b = c2c_log_block(0, 1, 3.0);
+        assert!(matches!(b.cone, SupportedConeT::ExponentialConeT()));
+        let s = slacks(&b, &[4f64.ln(), 1.0]);
+        assert_close(&s, &[4f64.ln(), 1.0, 4.0]);
+        assert!((s[1] * (s[0] / s[1]).exp() - s[2]).abs() < 1e-12);
+        let s = slacks(&b, &[1.0, 1.0]);
+        assert!(s[1] * (s[0] / s[1]).exp() < s[2]);
+    }
+
+    #[test]
+    fn c2c_sum_block_hand_value() {
+        // r = (0.5, 0.7, 0.9) nats over N = 3 slots, R_min = 0.5 bps/Hz:
+        // slack = Σ r − N R_min ln 2 = 2.1 − 1.5·0.693147 = 1.060279.
+        let b = c2c_sum_block(&[0, 1, 2], 0.5);
+        assert!(matches!(b.cone, SupportedConeT::NonnegativeConeT(1)));
+        let want = 2.1 - 1.5 * std::f64::consts::LN_2;
+        assert_close(&slacks(&b, &[0.5, 0.7, 0.9]), &[want]);
+        assert!((want - 1.060279).abs() < 1e-6);
+    }
+
+    #[test]
+    fn alpha_sum_block_hand_value() {
+        // C5: α = (0.25, 0.5) with limit 1: slack = 1 − 0.75 = 0.25.
+        // C6 with N_s^max = 5 over α = (1, 1, 0): slack = 3.
+        let b = alpha_sum_block(&[0, 1], 1.0);
+        assert!(matches!(b.cone, SupportedConeT::NonnegativeConeT(1)));
+        assert_close(&slacks(&b, &[0.25, 0.5]), &[0.25]);
+        let b = alpha_sum_block(&[0, 1, 2], 5.0);
+        assert_close(&slacks(&b, &[1.0, 1.0, 0.0]), &[3.0]);
+    }
+
+    #[test]
+    fn big_m_blocks_hand_value() {
+        // Scalar W = 3, W̃ = 2, α = 0.5, M = P_max = 10; each block is the
+        // 2×2 real embedding v·I packed as (v, √2·0, v):
+        // C12 αM − W̃ = 3, C13 W − W̃ = 1, C14 W̃ = 2, C15 W̃ − W + (1 − α)M = 4.
+        let blocks = big_m_blocks(scalar(0), scalar(1), 2, 10.0);
+        let x = [3.0, 2.0, 0.5];
+        for (b, v) in blocks.iter().zip([3.0, 1.0, 2.0, 4.0]) {
+            assert!(matches!(b.cone, SupportedConeT::PSDTriangleConeT(2)));
+            assert_close(&slacks(b, &x), &[v, 0.0, v]);
+        }
+        // α = 1 (sense): C13 and C15 read W − W̃ ⪰ 0 and W̃ − W ⪰ 0, so W̃ = W.
+        let x = [3.0, 3.0, 1.0];
+        for (b, v) in blocks.iter().zip([7.0, 0.0, 3.0, 0.0]) {
+            assert_close(&slacks(b, &x), &[v, 0.0, v]);
+        }
+    }
+
+    #[test]
+    fn c3_block_hand_value() {
+        // M = 2, P_d = 1: R_d = ½ a₀a₀ᴴ, a₀ = (1, −1) → [[½, −½], [−½, ½]].
+        // W̃_1 = diag(½, ½), W̃_2 = [[0, −0.4 + 0.1j], [−0.4 − 0.1j, 0.1]], α = 1:
+        // Σ W̃ − R_d = [[0, 0.1 + 0.1j], [0.1 − 0.1j, 0.1]],
+        // ‖·‖_F² = 0 + 2·(0.01 + 0.01) + 0.01 = 0.05; bound α·0.1 = 0.1.
+        // The cone is (α·bound, coords) with ‖coords‖ = ‖Σ W̃ − αR_d‖_F.
+        let (w1, w2, alpha) = (HermVar { start: 0, m: 2 }, HermVar { start: 4, m: 2 }, 8);
+        let mut x = vec![0.0; 9];
+        set2(&mut x, w1, 0.5, 0.0, 0.0, 0.5);
+        set2(&mut x, w2, 0.0, -0.4, 0.1, 0.1);
+        x[alpha] = 1.0;
+        let r_d = herm2(0.5, -0.5, 0.0, 0.5);
+        let b = c3_block(&[w1, w2], alpha, &r_d, 0.1);
+        assert!(matches!(b.cone, SupportedConeT::SecondOrderConeT(5)));
+        let s = slacks(&b, &x);
+        assert!((s[0] - 0.1).abs() < 1e-12);
+        let norm2: f64 = s[1..].iter().map(|v| v * v).sum();
+        assert!((norm2 - 0.05).abs() < 1e-12, "{norm2}");
+        // α = 0 (no sensing): the cone is ‖Σ W̃‖_F ≤ 0, with
+        // ‖Σ W̃‖_F² = 0.25 + 0.36 + 2·(0.16 + 0.01) = 0.95.
+        x[alpha] = 0.0;
+        let s = slacks(&b, &x);
+        assert!(s[0].abs() < 1e-12);
+        let norm2: f64 = s[1..].iter().map(|v| v * v).sum();
+        assert!((norm2 - 0.95).abs() < 1e-12, "{norm2}");
+    }
+
+    #[test]
+    fn c4_block_hand_value() {
+        // a = (1, −1), G₁ = aaᴴ, G₂ = 2aaᴴ; aᴴWa = W₀₀ + W₁₁ − 2 Re W₀₁.
+        // W̃_1 = diag(½, ½): aᴴW̃_1a = 1; W̃_2 = [[0, −0.4 + 0.1j], ·, 0.1]]:
+        // aᴴW̃_2a = 0.1 + 0.8 = 0.9. Σ Tr(W̃ G) = 1 + 2·0.9 = 2.8; SNR^th = 1.5:
+        // slack = 1.3.
+        let (w1, w2) = (HermVar { start: 0, m: 2 }, HermVar { start: 4, m: 2 });
+        let mut x = vec![0.0; 8];
+        set2(&mut x, w1, 0.5, 0.0, 0.0, 0.5);
+        set2(&mut x, w2, 0.0, -0.4, 0.1, 0.1);
+        let g1 = herm2(1.0, -1.0, 0.0, 1.0);
+        let g2 = herm2(2.0, -2.0, 0.0, 2.0);
+        let b = c4_block(&[(w1, &g1), (w2, &g2)], 1.5);
+        assert!(matches!(b.cone, SupportedConeT::NonnegativeConeT(1)));
+        assert_close(&slacks(&b, &x), &[1.3]);
     }
 }
