@@ -294,6 +294,7 @@ pub fn plan_scheme_with(sc: &Scenario, scheme: Scheme, progress: Progress) -> Re
     }
 }
 
+#[allow(clippy::too_many_arguments)]
 fn plan(
     scenario: &Path,
     out: &Path,
