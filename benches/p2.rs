@@ -88,7 +88,12 @@ fn run(name: &str, repeats: usize) -> bool {
 }
 
 fn main() {
-    // `cargo bench` passes `--bench`; no other arguments are used.
+    // `cargo bench` passes `--bench`; `cargo test --all-targets` runs bench
+    // targets without it: nothing to measure then (the solves are minutes).
+    if !std::env::args().any(|a| a == "--bench") {
+        println!("p2 bench: run with `cargo bench --bench p2`");
+        return;
+    }
     let ok_small = run("paper-fig3", 3);
     let ok_large = run("scale-n300", 1);
     if !(ok_small && ok_large) {

@@ -118,6 +118,10 @@ pub struct SolveReport {
     /// Slots whose beamformers came from Gaussian randomisation.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub randomised_slots: Vec<usize>,
+    /// Clarabel's own solve time summed over every solve of the plan, s
+    /// (the rest of solve_seconds is problem assembly, evaluation, I/O).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub solver_seconds: Option<f64>,
     /// Clarabel statuses of the solves, in order.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub solver_statuses: Vec<String>,

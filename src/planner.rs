@@ -45,8 +45,18 @@ pub fn p2_report(r: &P2Result) -> SolveReport {
         raw_rank_one_worst_ratio: Some(r.raw_rank_one_worst_ratio),
         randomised_slots: r.randomised_slots.clone(),
         solver_statuses: r.rounds.iter().map(|_| "Solved".to_string()).collect(),
+        solver_seconds: Some(p2_solver_seconds(r)),
         notes,
     }
+}
+
+/// Clarabel's time in a P2 result, s.
+pub fn p2_solver_seconds(r: &P2Result) -> f64 {
+    r.rounds.iter().map(|x| x.solver_seconds).sum()
+}
+
+fn add_solver_seconds(report: &mut SolveReport, s: f64) {
+    *report.solver_seconds.get_or_insert(0.0) += s;
 }
 
 /// Finishes a decision into a plan, failing if the evaluator rejects it.
@@ -157,6 +167,7 @@ pub fn alternating_optimisation(
             ..P2Options::default()
         };
         let r = solve_p2(sc, d, &p2_opts)?;
+        add_solver_seconds(report, p2_solver_seconds(&r));
         let (plan, ev) = finish_plan(sc, label, &r.decision)?;
         let ok = ev.feasible() && plan.average_power_w <= *best_obj;
         progress(&format!(
@@ -223,6 +234,7 @@ pub fn alternating_optimisation(
         )
         .map_err(|e| tracing::debug!("roomy P2 failed: {e}"))
         .ok()
+        .inspect(|r| add_solver_seconds(&mut report, p2_solver_seconds(r)))
         .and_then(|r| {
             let (plan, ev) = finish_plan(sc, label, &r.decision).ok()?;
             tracing::debug!(objective = plan.average_power_w, feasible = ev.feasible(), rates = ?plan.users.iter().map(|u| u.rate_bps_hz).collect::<Vec<_>>(), "roomy P2");
@@ -230,6 +242,7 @@ pub fn alternating_optimisation(
         });
         let (start, start_obj) = roomy.unwrap_or_else(|| (best.clone(), best_obj));
         let r4 = solve_p4(sc, &start, start_obj, &P4Options::default())?;
+        add_solver_seconds(&mut report, r4.steps.iter().map(|s| s.solver_seconds).sum());
         let accepted = r4.steps.iter().filter(|s| s.accepted).count();
         let better = r4.objective_w < best_obj;
         progress(&format!(

@@ -66,6 +66,8 @@ pub struct P2Round {
     pub objective_w: f64,
     pub seconds: f64,
     pub solver_iterations: u32,
+    /// Clarabel's own solve time of this round (all attempts), s.
+    pub solver_seconds: f64,
 }
 
 /// What P2 returns.
@@ -667,6 +669,7 @@ pub fn solve_p2(sc: &Scenario, init: &Decision, opts: &P2Options) -> Result<P2Re
             objective_w: obj,
             seconds: tr.elapsed().as_secs_f64(),
             solver_iterations: sol.iterations,
+            solver_seconds: sol.seconds + sol.failed_seconds,
         });
         // Next SCA point: (μ, φ̄) recomputed from this solution's W (so that
         // μφ̄ = Tr(W_k H̄_k) holds exactly and the bound of C2a is tight there),

@@ -306,6 +306,8 @@ pub struct ConicSolution {
     pub seconds: f64,
     /// Failed attempts before this solution (statuses and settings).
     pub attempts: Vec<String>,
+    /// Clarabel's solve time of those failed attempts, s.
+    pub failed_seconds: f64,
 }
 
 /// Which sparse LDL factorisation Clarabel uses for its KKT systems.
@@ -464,6 +466,7 @@ impl ConicProblem {
     /// attempts are listed in [`ConicSolution::attempts`] (and in the error).
     pub fn solve(&self, what: &str, settings: &SolveSettings) -> Result<ConicSolution> {
         let mut attempts = Vec::new();
+        let mut failed_seconds = 0.0;
         let mut variants = vec![settings.clone()];
         if settings.fallback {
             variants.extend(settings.fallbacks());
@@ -472,8 +475,10 @@ impl ConicProblem {
             let mut sol = self.solve_any(v)?;
             if sol.status == SolverStatus::Solved {
                 sol.attempts = attempts;
+                sol.failed_seconds = failed_seconds;
                 return Ok(sol);
             }
+            failed_seconds += sol.seconds;
             attempts.push(format!(
                 "{what}: Clarabel ended with status {:?} after {} iterations ({:.2} s; {})",
                 sol.status,
@@ -582,6 +587,7 @@ impl ConicProblem {
             iterations: sol.iterations,
             seconds: sol.solve_time,
             attempts: Vec::new(),
+            failed_seconds: 0.0,
         })
     }
 }

@@ -69,6 +69,8 @@ pub struct P4Step {
     /// Why a step was rejected (solver status, violated constraint, worse).
     pub note: String,
     pub seconds: f64,
+    /// Clarabel's solve time of this step, s.
+    pub solver_seconds: f64,
 }
 
 /// What P4 returns: the best decision found (the input if no step was accepted).
@@ -373,6 +375,7 @@ pub fn solve_p4(sc: &Scenario, d: &Decision, obj: f64, opts: &P4Options) -> Resu
         let t0 = Instant::now();
         let (prob, vars) = build_p4(sc, &cur, rho);
         let sol = prob.solve("P4", &opts.settings);
+        let solver_seconds = sol.as_ref().map_or(0.0, |s| s.seconds + s.failed_seconds);
         let (cand_obj, note) = match sol {
             Err(e) => (None, format!("{e}")),
             Ok(sol) => {
@@ -395,6 +398,7 @@ pub fn solve_p4(sc: &Scenario, d: &Decision, obj: f64, opts: &P4Options) -> Resu
                                 trust_radius_m: rho,
                                 note: "accepted".into(),
                                 seconds: t0.elapsed().as_secs_f64(),
+                                solver_seconds,
                             });
                             cur = cand;
                             cur_obj = plan.average_power_w;
@@ -418,6 +422,7 @@ pub fn solve_p4(sc: &Scenario, d: &Decision, obj: f64, opts: &P4Options) -> Resu
             trust_radius_m: rho,
             note,
             seconds: t0.elapsed().as_secs_f64(),
+            solver_seconds,
         });
         rho *= 0.5;
     }

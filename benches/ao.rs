@@ -1,0 +1,80 @@
+//! The whole proposed solve (Algorithm 1: initial point, every P2 and P4 of
+//! the alternating optimisation, the exact evaluations) on the bundled
+//! scenarios, as `plan --scheme proposed` runs it.
+//!
+//! `cargo bench --bench ao` — paper-fig3 3× (median), scale-n300 once
+//! (`ISAC_BENCH_SKIP_N300=1` leaves it out). Per run: wall seconds, AO
+//! rounds, Clarabel's own solve time against the rest (assembly, exact
+//! evaluation, extraction), the objective and its gap to the lower bound.
+
+use std::path::Path;
+use std::time::Instant;
+
+use isac_planner::planner::plan_proposed;
+use isac_planner::scenario::Scenario;
+
+fn run(name: &str, repeats: usize) -> bool {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("missions")
+        .join(format!("{name}.toml"));
+    let sc = match Scenario::from_path(&path) {
+        Ok(sc) => sc,
+        Err(e) => {
+            println!("{name}: scenario error: {e}");
+            return false;
+        }
+    };
+    let mut walls = Vec::with_capacity(repeats);
+    for rep in 0..repeats {
+        let t = Instant::now();
+        let res = plan_proposed(&sc, &|_: &str| {});
+        let wall = t.elapsed().as_secs_f64();
+        match res {
+            Ok(plan) => {
+                let report = plan.report.clone().unwrap_or_default();
+                let solver = report.solver_seconds.unwrap_or(0.0);
+                let rounds = plan
+                    .iterations
+                    .iter()
+                    .filter(|i| i.step.as_deref().is_some_and(|s| s.contains(": P4")))
+                    .count();
+                println!(
+                    "{name}: run {}/{repeats}: {wall:.2} s wall, {rounds} AO round(s), Clarabel {solver:.2} s, rest {:.2} s; {:.4} W, gap to bound {:.3} %",
+                    rep + 1,
+                    wall - solver,
+                    plan.average_power_w,
+                    100.0 * plan.gap_to_bound.unwrap_or(f64::NAN)
+                );
+                walls.push(wall);
+            }
+            Err(e) => {
+                println!("{name}: run {} FAILED after {wall:.2} s: {e}", rep + 1);
+                return false;
+            }
+        }
+    }
+    walls.sort_by(f64::total_cmp);
+    println!(
+        "{name}: median {:.2} s over {repeats} run(s) (min {:.2}, max {:.2})",
+        walls[walls.len() / 2],
+        walls[0],
+        walls[walls.len() - 1]
+    );
+    true
+}
+
+fn main() {
+    // `cargo bench` passes `--bench`; `cargo test --all-targets` runs bench
+    // targets without it: nothing to measure then.
+    if !std::env::args().any(|a| a == "--bench") {
+        println!("ao bench: run with `cargo bench --bench ao`");
+        return;
+    }
+    let mut ok = run("paper-fig3", 3);
+    if std::env::var_os("ISAC_BENCH_SKIP_N300").is_none() {
+        ok &= run("scale-n300", 1);
+    }
+    if !ok {
+        std::process::exit(1);
+    }
+}
