@@ -336,7 +336,7 @@ pub fn build_p2(
     point: &ScaPoint,
     tau: Option<f64>,
 ) -> (ConicProblem, Layout) {
-    build_p2_scaled(sc, geo, point, tau, 1.0)
+    build_p2_scaled(sc, geo, point, tau, 1.0, false)
 }
 
 /// [`build_p2`] with every user's rate target multiplied by `rate_scale`.
@@ -347,6 +347,7 @@ pub fn build_p2_scaled(
     point: &ScaPoint,
     tau: Option<f64>,
     rate_scale: f64,
+    sensing_rates: bool,
 ) -> (ConicProblem, Layout) {
     let n = geo.hbar.len();
     let (k, m) = (sc.k(), sc.m());
@@ -411,7 +412,9 @@ pub fn build_p2_scaled(
         // makes the SINR rows there badly scaled (measured: Clarabel stalls on
         // long-T and baseline-1 trajectories). Counting their rate as zero is
         // conservative — the evaluator counts it, so rates only come out higher.
-        let rate_rows = geo.candidates[slot].is_empty();
+        // `sensing_rates` keeps them (solve_p2 does so when the rates cannot
+        // be met without the sensing slots').
+        let rate_rows = sensing_rates || geo.candidates[slot].is_empty();
         for kk in (0..k).filter(|_| rate_rows) {
             let mu = p.add_vars(1);
             let phi = p.add_vars(1);
@@ -605,6 +608,28 @@ pub fn check_rates_reachable(sc: &Scenario, geo: &Geometry) -> Result<()> {
 
 /// Solves P2 for the trajectory of `init`, starting the SCA from its beams and schedule.
 pub fn solve_p2(sc: &Scenario, init: &Decision, opts: &P2Options) -> Result<P2Result> {
+    match solve_p2_with(sc, init, opts, false) {
+        Err(Error::Infeasible(first)) => {
+            // Without the sensing slots' rates the users may be out of reach
+            // (e.g. every slot senses): the exact rows then.
+            solve_p2_with(sc, init, opts, true).map(|mut r| {
+                r.notes.push(format!(
+                    "without the sensing slots' rates P2 was infeasible ({first}); solved with them"
+                ));
+                r
+            })
+        }
+        other => other,
+    }
+}
+
+/// [`solve_p2`] with or without the rate rows of the sensing-candidate slots.
+pub fn solve_p2_with(
+    sc: &Scenario,
+    init: &Decision,
+    opts: &P2Options,
+    sensing_rates: bool,
+) -> Result<P2Result> {
     let t0 = Instant::now();
     let geo = geometry(sc, &init.positions, &init.velocities);
     check_rates_reachable(sc, &geo)?;
@@ -624,7 +649,8 @@ pub fn solve_p2(sc: &Scenario, init: &Decision, opts: &P2Options) -> Result<P2Re
     let mut notes = Vec::new();
     for round in 0..opts.max_rounds {
         let tr = Instant::now();
-        let (prob, lay) = build_p2_scaled(sc, &geo, &point, opts.tau, opts.rate_scale);
+        let (prob, lay) =
+            build_p2_scaled(sc, &geo, &point, opts.tau, opts.rate_scale, sensing_rates);
         let what = format!("P2 round {}", round + 1);
         let solved = prob.solve(&what, &opts.settings);
         if let Ok(sol) = &solved {
