@@ -7,5 +7,5 @@ scripts/ensure-deps.sh
 scenario="${1:-missions/paper-fig3.toml}"
 out="${2:-out}"
 shift $(( $# > 2 ? 2 : $# ))
-cargo run --release --quiet -- plan "$scenario" --out "$out" --scheme heuristic "$@"
+cargo run --release --quiet -- plan "$scenario" --out "$out" "$@"
 cargo run --release --quiet -- evaluate "$out/plan.json" "$scenario"

@@ -43,6 +43,9 @@ pub enum Scheme {
     Heuristic,
     /// proposed, baseline1 and baseline2 with a comparison table.
     All,
+    /// Algorithm 1 after an outer search over target order, hover slot counts
+    /// and hover timing; never worse than proposed.
+    Best,
 }
 
 #[derive(Debug, Subcommand)]
@@ -288,6 +291,7 @@ pub fn plan_scheme_with(sc: &Scenario, scheme: Scheme, progress: Progress) -> Re
         Scheme::Proposed => planner::plan_proposed(sc, progress),
         Scheme::Baseline1 => planner::plan_baseline1(sc, progress),
         Scheme::Baseline2 => planner::plan_baseline2(sc, progress),
+        Scheme::Best => planner::plan_best(sc, progress),
         Scheme::All => Err(Error::BadInput(
             "--scheme all is a set of plans; plan each scheme on its own".into(),
         )),
@@ -328,8 +332,19 @@ fn plan(
         s => vec![(s, "plan")],
     };
     let mut plans = Vec::with_capacity(runs.len());
+    let mut failed: Option<Error> = None;
     for (s, stem) in &runs {
-        let plan = plan_scheme_with(&sc, *s, &progress)?;
+        let plan = match plan_scheme_with(&sc, *s, &progress) {
+            Ok(p) => p,
+            // `all`: a scheme that cannot plan does not cost the others; its
+            // error is reported and decides the exit code at the end.
+            Err(e) if runs.len() > 1 => {
+                eprintln!("error: {}: {e}", crate::cmd_figures::scheme_name(*s));
+                failed.get_or_insert(e);
+                continue;
+            }
+            Err(e) => return Err(e),
+        };
         let path = out.join(format!("{stem}.json"));
         plan.write(&path)?;
         if !quiet {
@@ -343,6 +358,9 @@ fn plan(
     }
     if plans.len() > 1 && !quiet {
         print_comparison(&plans);
+    }
+    if let Some(e) = failed {
+        return Err(e);
     }
     let plan = plans.swap_remove(0);
     if let Some(dir) = export {

@@ -47,6 +47,7 @@ pub fn scheme_name(s: Scheme) -> &'static str {
         Scheme::Baseline2 => "baseline2",
         Scheme::Heuristic => "heuristic",
         Scheme::All => "all",
+        Scheme::Best => "best",
     }
 }
 

@@ -10,7 +10,11 @@ use crate::evaluate::{finish_plan, Decision, Evaluation};
 use crate::model::power::min_power_speed;
 use crate::optimize::arcs::lengthen;
 use crate::optimize::beamforming::{solve_p2, P2Options, P2Result};
-use crate::optimize::heuristic::{heuristic_beams, heuristic_decision, heuristic_trajectory, Via};
+use crate::model::power::propulsion_power;
+use crate::optimize::heuristic::{
+    heuristic_beams, heuristic_decision, heuristic_trajectory, heuristic_trajectory_with,
+    shortest_order, Choice, Trajectory, Via,
+};
 use crate::optimize::trajectory::{solve_p4, P4Options};
 use crate::optimize::zero_forcing::zf_beams;
 use crate::plan::{Iteration, Plan, SolveReport};
@@ -305,19 +309,7 @@ pub fn alternating_optimisation(
 /// towards the user nearest to its chord's midpoint (keeps the rates up).
 pub fn arc_decision(sc: &Scenario, via: Via, cruise: f64) -> Result<Decision> {
     let traj = heuristic_trajectory(sc, via)?;
-    let users: Vec<[f64; 2]> = sc.users.iter().map(|u| u.position).collect();
-    let side = |a: [f64; 2], b: [f64; 2]| {
-        let mid = [0.5 * (a[0] + b[0]), 0.5 * (a[1] + b[1])];
-        let near = users.iter().min_by(|p, q| {
-            let d = |u: &[f64; 2]| (u[0] - mid[0]).powi(2) + (u[1] - mid[1]).powi(2);
-            d(p).total_cmp(&d(q))
-        });
-        match near {
-            // Left of a→b when the cross product (b − a) × (u − a) is positive.
-            Some(u) => (b[0] - a[0]) * (u[1] - a[1]) - (b[1] - a[1]) * (u[0] - a[0]) >= 0.0,
-            None => true,
-        }
-    };
+    let side = nearest_user_side(sc);
     let long = lengthen(
         &traj,
         cruise,
@@ -335,6 +327,25 @@ pub fn arc_decision(sc: &Scenario, via: Via, cruise: f64) -> Result<Decision> {
         beams,
         sensing_beams: vec![None; n],
     })
+}
+
+/// The side of each arc: towards the user nearest to its chord's midpoint
+/// (keeps the rates up).
+pub fn nearest_user_side(sc: &Scenario) -> impl Fn([f64; 2], [f64; 2]) -> bool + '_ {
+    move |a: [f64; 2], b: [f64; 2]| {
+        let mid = [0.5 * (a[0] + b[0]), 0.5 * (a[1] + b[1])];
+        let d = |u: &[f64; 2]| (u[0] - mid[0]).powi(2) + (u[1] - mid[1]).powi(2);
+        match sc
+            .users
+            .iter()
+            .map(|u| u.position)
+            .min_by(|p, q| d(p).total_cmp(&d(q)))
+        {
+            // Left of a→b when the cross product (b − a) × (u − a) is positive.
+            Some(u) => (b[0] - a[0]) * (u[1] - a[1]) - (b[1] - a[1]) * (u[0] - a[0]) >= 0.0,
+            None => true,
+        }
+    }
 }
 
 /// Algorithm 1's initial point (step 1, which the paper leaves open): the
@@ -479,4 +490,209 @@ pub fn plan_baseline2(sc: &Scenario, progress: Progress) -> Result<Plan> {
     });
     plan.solve_seconds = t0.elapsed().as_secs_f64();
     Ok(plan)
+}
+
+/// Average propulsion power of a trajectory (W): the outer search's ranking
+/// (the transmit part is ~1e-4 of the objective and is left to P2).
+fn propulsion_of(sc: &Scenario, traj: &Trajectory) -> f64 {
+    traj.velocities
+        .iter()
+        .map(|v| propulsion_power(&sc.uav.rotor, (v[0] * v[0] + v[1] * v[1]).sqrt()))
+        .sum::<f64>()
+        / traj.velocities.len().max(1) as f64
+}
+
+/// All permutations of 0..n in lexicographic order (n ≤ 8 here).
+fn permutations(n: usize) -> Vec<Vec<usize>> {
+    let mut out = Vec::new();
+    let mut p: Vec<usize> = (0..n).collect();
+    loop {
+        out.push(p.clone());
+        // Next permutation (Narayana).
+        let Some(i) = (0..n.saturating_sub(1)).rev().find(|&i| p[i] < p[i + 1]) else {
+            return out;
+        };
+        let j = (i + 1..n).rev().find(|&j| p[j] > p[i]).expect("exists");
+        p.swap(i, j);
+        p[i + 1..].reverse();
+    }
+}
+
+/// The outer search of `--scheme best` over what the paper's AO never
+/// changes: the target order (every order for E ≤ 8, else pairwise swaps of
+/// the shortest one), then each target's hover slot count (one more at a
+/// time, C6 permitting), then when each hover starts (moving one slot at a
+/// time between legs), each step kept when it lowers the trajectory's
+/// propulsion. Returns the best choice and its propulsion.
+pub fn search_choice(sc: &Scenario) -> Result<(Choice, f64)> {
+    let eval = |c: &Choice| -> Option<f64> {
+        heuristic_trajectory_with(sc, Via::Targets, c)
+            .ok()
+            .map(|t| propulsion_of(sc, &t))
+    };
+    let mut best = Choice::default();
+    let mut best_w = match eval(&best) {
+        Some(w) => w,
+        // The default choice is the heuristic's: its own error says why.
+        None => {
+            return Err(heuristic_trajectory(sc, Via::Targets)
+                .err()
+                .unwrap_or_else(|| Error::Internal("heuristic trajectory without propulsion".into())))
+        }
+    };
+    let e = sc.e();
+    let orders: Vec<Vec<usize>> = if e <= 8 {
+        permutations(e)
+    } else {
+        let base = shortest_order(
+            sc.mission.start,
+            sc.mission.end,
+            &sc.targets.iter().map(|t| t.position).collect::<Vec<_>>(),
+        );
+        let mut v = vec![base.clone()];
+        for i in 0..e {
+            for j in i + 1..e {
+                let mut o = base.clone();
+                o.swap(i, j);
+                v.push(o);
+            }
+        }
+        v
+    };
+    for o in orders {
+        let c = Choice {
+            order: Some(o),
+            ..Choice::default()
+        };
+        if let Some(w) = eval(&c) {
+            if w < best_w - 1e-9 {
+                best_w = w;
+                best = c;
+            }
+        }
+    }
+    for t in 0..e {
+        loop {
+            let mut c = best.clone();
+            c.extra_hover.resize(e, 0);
+            c.extra_hover[t] += 1;
+            match eval(&c) {
+                Some(w) if w < best_w - 1e-9 => {
+                    best_w = w;
+                    best = c;
+                }
+                _ => break,
+            }
+        }
+    }
+    let legs = e + 1;
+    for _ in 0..200 {
+        let mut step: Option<(Choice, f64)> = None;
+        for from in 0..legs {
+            for to in 0..legs {
+                if from == to {
+                    continue;
+                }
+                let mut c = best.clone();
+                c.moves.push((from, to));
+                if let Some(w) = eval(&c) {
+                    if w < best_w - 1e-9 && step.as_ref().is_none_or(|s| w < s.1) {
+                        step = Some((c, w));
+                    }
+                }
+            }
+        }
+        match step {
+            Some((c, w)) => {
+                best = c;
+                best_w = w;
+            }
+            None => break,
+        }
+    }
+    Ok((best, best_w))
+}
+
+/// `--scheme best`: the outer search (issue 9) picks the discrete choices,
+/// Algorithm 1 runs from them (straight legs or arcs, the better), and the
+/// result is compared with the proposed scheme's: the better plan is kept,
+/// so best is never worse than proposed.
+pub fn plan_best(sc: &Scenario, progress: Progress) -> Result<Plan> {
+    let t0 = Instant::now();
+    let (choice, w) = search_choice(sc)?;
+    progress(&format!(
+        "best: outer search chose order {:?}, extra hover {:?}, {} slot move(s): propulsion {w:.4} W ({:.1} s)",
+        choice.order,
+        choice.extra_hover,
+        choice.moves.len(),
+        t0.elapsed().as_secs_f64()
+    ));
+    let proposed = plan_proposed(sc, progress)?;
+    let default_traj = heuristic_trajectory(sc, Via::Targets)?;
+    let chosen_traj = heuristic_trajectory_with(sc, Via::Targets, &choice)?;
+    let mut plan = if chosen_traj == default_traj {
+        progress("best: the search kept the heuristic's choices; Algorithm 1 from them is the proposed plan");
+        proposed
+    } else {
+        let beams = heuristic_beams(sc, &chosen_traj)?;
+        let n = chosen_traj.positions.len();
+        let straight = Decision {
+            positions: chosen_traj.positions.clone(),
+            velocities: chosen_traj.velocities.clone(),
+            sensing: chosen_traj.sensing.clone(),
+            beams,
+            sensing_beams: vec![None; n],
+        };
+        let (init, note) = better_of_straight_and_arcs(sc, straight, &choice, progress)?;
+        let (d, iterations, mut report) = alternating_optimisation(sc, &init, "best", progress)?;
+        let (mut p, _) = finish_checked(sc, "best", &d)?;
+        report.notes.insert(0, format!("outer search: order {:?}, extra hover slots {:?}, slot moves between legs {:?}", choice.order, choice.extra_hover, choice.moves));
+        report.notes.insert(1, note);
+        p.iterations = iterations;
+        p.report = Some(report);
+        if p.average_power_w <= proposed.average_power_w {
+            p
+        } else {
+            progress("best: the searched start ended above the proposed plan; kept the proposed plan");
+            proposed
+        }
+    };
+    plan.scheme = "best".into();
+    plan.solve_seconds = t0.elapsed().as_secs_f64();
+    Ok(plan)
+}
+
+/// The straight decision or its legs lengthened into arcs near the
+/// power-minimising speed, whichever has the lower true objective.
+fn better_of_straight_and_arcs(
+    sc: &Scenario,
+    straight: Decision,
+    choice: &Choice,
+    progress: Progress,
+) -> Result<(Decision, String)> {
+    let (ps, _) = finish_checked(sc, "initial", &straight)?;
+    let (v_star, _) = min_power_speed(&sc.uav.rotor, sc.uav.v_max_mps);
+    let arc = heuristic_trajectory_with(sc, Via::Targets, choice)
+        .ok()
+        .map(|t| lengthen(&t, v_star, sc.uav.a_max_mps2, sc.dt(), sc.mission.end, &nearest_user_side(sc)))
+        .and_then(|t| {
+            let beams = heuristic_beams(sc, &t).ok()?;
+            let n = t.positions.len();
+            let d = Decision {
+                positions: t.positions,
+                velocities: t.velocities,
+                sensing: t.sensing,
+                beams,
+                sensing_beams: vec![None; n],
+            };
+            let (p, ev) = finish_plan(sc, "initial", &d).ok()?;
+            ev.feasible().then_some((d, p.average_power_w))
+        });
+    match arc {
+        Some((d, obj)) if obj < ps.average_power_w => {
+            progress(&format!("initial point: arcs ({obj:.4} W) beat straight legs ({:.4} W)", ps.average_power_w));
+            Ok((d, format!("initial point: arcs near {v_star:.2} m/s ({obj:.4} W)")))
+        }
+        _ => Ok((straight, format!("initial point: straight legs ({:.4} W)", ps.average_power_w))),
+    }
 }

@@ -56,15 +56,15 @@ fn plan_carries_the_bound_and_prints_it() {
         .as_f64()
         .expect("lower_bound_w is written");
     let gap = v["gap_to_bound"].as_f64().expect("gap_to_bound is written");
-    // README: bound 129.636 W under the heuristic's 129.851 W, gap 0.17 %.
+    // README: bound 129.636 W under the heuristic plan's 129.847 W (P2
+    // beams; 129.851 W with maximum-ratio beams), gap 0.16 %.
     assert!(bound <= avg, "{bound} > {avg}");
     assert!((bound - 129.636).abs() < 0.002, "{bound}");
     assert!((gap - (avg - bound) / bound).abs() < 1e-12, "{gap}");
+    assert!(gap > 0.0 && gap < 0.002, "{gap}");
     let stdout = String::from_utf8_lossy(&out.stdout);
-    assert!(
-        stdout.contains("lower bound 129.636 W: 0.17 % above it"),
-        "{stdout}"
-    );
+    let want = format!("lower bound {bound:.3} W: {:.2} % above it", 100.0 * gap);
+    assert!(stdout.contains(&want), "{want} in\n{stdout}");
     let ev = evaluate(&dir.path().join("plan.json"));
     assert_eq!(ev.status.code(), Some(0));
     assert!(String::from_utf8_lossy(&ev.stdout).contains("lower bound 129.63"));

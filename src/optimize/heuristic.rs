@@ -299,6 +299,27 @@ fn unit(a: [f64; 2], b: [f64; 2]) -> [f64; 2] {
 
 /// The heuristic trajectory and sensing schedule through `via` (see the module docs).
 pub fn heuristic_trajectory(sc: &Scenario, via: Via) -> Result<Trajectory> {
+    heuristic_trajectory_with(sc, via, &Choice::default())
+}
+
+/// The discrete choices of a heuristic trajectory that the paper's AO never
+/// changes (issue 9's outer search varies them).
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct Choice {
+    /// Visiting order of the via-points (indices into the targets, then the
+    /// users for [`Via::UsersAndTargets`]); None = the shortest path's.
+    pub order: Option<Vec<usize>>,
+    /// Hover slots per target above the fewest that reach its threshold
+    /// (missing entries are 0).
+    pub extra_hover: Vec<usize>,
+    /// Slots moved from one leg to another after the default allocation,
+    /// (from, to), legs numbered from the start: this shifts when each
+    /// hover starts.
+    pub moves: Vec<(usize, usize)>,
+}
+
+/// [`heuristic_trajectory`] with the discrete choices given.
+pub fn heuristic_trajectory_with(sc: &Scenario, via: Via, choice: &Choice) -> Result<Trajectory> {
     let mut points: Vec<([f64; 2], NodeKind)> = sc
         .targets
         .iter()
@@ -309,7 +330,20 @@ pub fn heuristic_trajectory(sc: &Scenario, via: Via) -> Result<Trajectory> {
         points.extend(sc.users.iter().map(|u| (u.position, NodeKind::User)));
     }
     let coords: Vec<[f64; 2]> = points.iter().map(|p| p.0).collect();
-    let order = shortest_order(sc.mission.start, sc.mission.end, &coords);
+    let order = match &choice.order {
+        Some(o) => {
+            let mut sorted = o.clone();
+            sorted.sort_unstable();
+            if sorted != (0..points.len()).collect::<Vec<_>>() {
+                return Err(Error::BadInput(format!(
+                    "order {o:?} is not a permutation of the {} via-points",
+                    points.len()
+                )));
+            }
+            o.clone()
+        }
+        None => shortest_order(sc.mission.start, sc.mission.end, &coords),
+    };
     let mut nodes = vec![Node {
         p: sc.mission.start,
         kind: NodeKind::Start,
@@ -339,6 +373,13 @@ pub fn heuristic_trajectory(sc: &Scenario, via: Via) -> Result<Trajectory> {
     let mut hover = vec![(0usize, 1.0f64); sc.e()];
     for (e, h) in hover.iter_mut().enumerate() {
         *h = hover_slots(sc, e)?;
+        h.0 += choice.extra_hover.get(e).copied().unwrap_or(0);
+        if h.0 as i64 > sc.targets[e].max_sensing_slots {
+            return Err(Error::Infeasible(format!(
+                "target {}: {} hover slots exceed max_sensing_slots = {} (C6)",
+                sc.targets[e].name, h.0, sc.targets[e].max_sensing_slots
+            )));
+        }
     }
     let hover_total: usize = hover.iter().map(|h| h.0).sum();
     if hover_total > n_total {
@@ -462,6 +503,15 @@ pub fn heuristic_trajectory(sc: &Scenario, via: Via) -> Result<Trajectory> {
             .expect("a leg");
         m[i] += 1;
         spare -= 1;
+    }
+    for &(from, to) in &choice.moves {
+        if from >= m.len() || to >= m.len() || m[from] <= 1 || lens[to] <= 1e-9 {
+            return Err(Error::BadInput(format!(
+                "cannot move a slot from leg {from} to leg {to}"
+            )));
+        }
+        m[from] -= 1;
+        m[to] += 1;
     }
 
     // Per-leg speeds; corners at the slower adjacent leg's mean speed.
