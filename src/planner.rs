@@ -8,9 +8,9 @@ use std::time::Instant;
 use crate::error::{Error, Result};
 use crate::evaluate::{finish_plan, Decision, Evaluation};
 use crate::model::power::min_power_speed;
+use crate::model::power::propulsion_power;
 use crate::optimize::arcs::lengthen;
 use crate::optimize::beamforming::{solve_p2, P2Options, P2Result};
-use crate::model::power::propulsion_power;
 use crate::optimize::heuristic::{
     heuristic_beams, heuristic_decision, heuristic_trajectory, heuristic_trajectory_with,
     shortest_order, Choice, Trajectory, Via,
@@ -21,7 +21,7 @@ use crate::plan::{Iteration, Plan, SolveReport};
 use crate::scenario::Scenario;
 
 /// Progress callback: one line per solver step (the CLI prints them on stderr).
-pub type Progress<'a> = &'a dyn Fn(&str);
+pub type Progress<'a> = &'a (dyn Fn(&str) + Sync);
 
 /// The solve report of a P2 result.
 pub fn p2_report(r: &P2Result) -> SolveReport {
@@ -537,7 +537,9 @@ pub fn search_choice(sc: &Scenario) -> Result<(Choice, f64)> {
         None => {
             return Err(heuristic_trajectory(sc, Via::Targets)
                 .err()
-                .unwrap_or_else(|| Error::Internal("heuristic trajectory without propulsion".into())))
+                .unwrap_or_else(|| {
+                    Error::Internal("heuristic trajectory without propulsion".into())
+                }))
         }
     };
     let e = sc.e();
@@ -627,33 +629,53 @@ pub fn plan_best(sc: &Scenario, progress: Progress) -> Result<Plan> {
         choice.moves.len(),
         t0.elapsed().as_secs_f64()
     ));
-    let proposed = plan_proposed(sc, progress)?;
     let default_traj = heuristic_trajectory(sc, Via::Targets)?;
     let chosen_traj = heuristic_trajectory_with(sc, Via::Targets, &choice)?;
-    let mut plan = if chosen_traj == default_traj {
+    if chosen_traj == default_traj {
         progress("best: the search kept the heuristic's choices; Algorithm 1 from them is the proposed plan");
-        proposed
-    } else {
-        let beams = heuristic_beams(sc, &chosen_traj)?;
-        let n = chosen_traj.positions.len();
-        let straight = Decision {
-            positions: chosen_traj.positions.clone(),
-            velocities: chosen_traj.velocities.clone(),
-            sensing: chosen_traj.sensing.clone(),
-            beams,
-            sensing_beams: vec![None; n],
-        };
-        let (init, note) = better_of_straight_and_arcs(sc, straight, &choice, progress)?;
-        let (d, iterations, mut report) = alternating_optimisation(sc, &init, "best", progress)?;
-        let (mut p, _) = finish_checked(sc, "best", &d)?;
-        report.notes.insert(0, format!("outer search: order {:?}, extra hover slots {:?}, slot moves between legs {:?}", choice.order, choice.extra_hover, choice.moves));
-        report.notes.insert(1, note);
-        p.iterations = iterations;
-        p.report = Some(report);
-        if p.average_power_w <= proposed.average_power_w {
-            p
-        } else {
-            progress("best: the searched start ended above the proposed plan; kept the proposed plan");
+        let mut plan = plan_proposed(sc, progress)?;
+        plan.scheme = "best".into();
+        plan.solve_seconds = t0.elapsed().as_secs_f64();
+        return Ok(plan);
+    }
+    // Algorithm 1 from the proposed initial point and from the searched one,
+    // on both cores; the lower plan is kept.
+    let (proposed, searched) = rayon::join(
+        || plan_proposed(sc, progress),
+        || -> Result<Plan> {
+            let beams = heuristic_beams(sc, &chosen_traj)?;
+            let n = chosen_traj.positions.len();
+            let straight = Decision {
+                positions: chosen_traj.positions.clone(),
+                velocities: chosen_traj.velocities.clone(),
+                sensing: chosen_traj.sensing.clone(),
+                beams,
+                sensing_beams: vec![None; n],
+            };
+            let (init, note) = better_of_straight_and_arcs(sc, straight, &choice, progress)?;
+            let (d, iterations, mut report) =
+                alternating_optimisation(sc, &init, "best", progress)?;
+            let (mut p, _) = finish_checked(sc, "best", &d)?;
+            report.notes.insert(0, format!("outer search: order {:?}, extra hover slots {:?}, slot moves between legs {:?}", choice.order, choice.extra_hover, choice.moves));
+            report.notes.insert(1, note);
+            p.iterations = iterations;
+            p.report = Some(report);
+            Ok(p)
+        },
+    );
+    let proposed = proposed?;
+    let mut plan = match searched {
+        Ok(p) if p.average_power_w <= proposed.average_power_w => p,
+        Ok(_) => {
+            progress(
+                "best: the searched start ended above the proposed plan; kept the proposed plan",
+            );
+            proposed
+        }
+        Err(e) => {
+            progress(&format!(
+                "best: the searched start failed ({e}); kept the proposed plan"
+            ));
             proposed
         }
     };
@@ -674,7 +696,16 @@ fn better_of_straight_and_arcs(
     let (v_star, _) = min_power_speed(&sc.uav.rotor, sc.uav.v_max_mps);
     let arc = heuristic_trajectory_with(sc, Via::Targets, choice)
         .ok()
-        .map(|t| lengthen(&t, v_star, sc.uav.a_max_mps2, sc.dt(), sc.mission.end, &nearest_user_side(sc)))
+        .map(|t| {
+            lengthen(
+                &t,
+                v_star,
+                sc.uav.a_max_mps2,
+                sc.dt(),
+                sc.mission.end,
+                &nearest_user_side(sc),
+            )
+        })
         .and_then(|t| {
             let beams = heuristic_beams(sc, &t).ok()?;
             let n = t.positions.len();
@@ -690,9 +721,18 @@ fn better_of_straight_and_arcs(
         });
     match arc {
         Some((d, obj)) if obj < ps.average_power_w => {
-            progress(&format!("initial point: arcs ({obj:.4} W) beat straight legs ({:.4} W)", ps.average_power_w));
-            Ok((d, format!("initial point: arcs near {v_star:.2} m/s ({obj:.4} W)")))
+            progress(&format!(
+                "initial point: arcs ({obj:.4} W) beat straight legs ({:.4} W)",
+                ps.average_power_w
+            ));
+            Ok((
+                d,
+                format!("initial point: arcs near {v_star:.2} m/s ({obj:.4} W)"),
+            ))
         }
-        _ => Ok((straight, format!("initial point: straight legs ({:.4} W)", ps.average_power_w))),
+        _ => Ok((
+            straight,
+            format!("initial point: straight legs ({:.4} W)", ps.average_power_w),
+        )),
     }
 }

@@ -489,7 +489,9 @@ fn plan_plots_draws_the_plan() {
 fn proposed_is_below_both_baselines_at_every_threshold() {
     let dir = tempfile::tempdir().unwrap();
     // Default --schemes: the paper's three.
-    let r = figures(&[], &fig3_path(), dir.path(), "0:12:4", None);
+    // 0, 6, 12 dB: one and two hover slots per target, and a point where
+    // baseline 1 is out of reach (drawn as missing).
+    let r = figures(&[], &fig3_path(), dir.path(), "0:12:6", None);
     assert_eq!(r.code, 0, "stdout:\n{}\nstderr:\n{}", r.stdout, r.stderr);
     check_all_figures(dir.path());
     let table = read_power_csv(&dir.path().join("fig3c-power-vs-snr.csv"));

@@ -1,4 +1,4 @@
-//! `isac-planner fly`: the paper-fig3 heuristic plan flown end to end by the
+//! `isac-planner fly`: the paper-fig3 proposed plan flown end to end by the
 //! fake autopilot (10× faster than real time), both flavours, and an
 //! interrupted flight (SIGINT, as Ctrl-C).
 //!
@@ -12,7 +12,7 @@ use std::path::Path;
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
-use common::{fig3_plan, root, run_bin, Fake};
+use common::{fig3_plan, fig3_plan_scheme, root, run_bin, Fake};
 use isac_planner::mission::enu_to_wgs84;
 use isac_planner::plan::Plan;
 use serde_json::Value;
@@ -61,7 +61,7 @@ fn track_rows(path: &Path) -> Vec<Vec<f64>> {
 #[test]
 fn paper_fig3_flown_end_to_end_matches_the_plan() {
     let dir = tempfile::tempdir().unwrap();
-    let plan = fig3_plan(dir.path());
+    let plan = fig3_plan_scheme(dir.path(), "proposed");
     let scenario = root().join("missions/paper-fig3.toml");
     for flavour in ["ardupilot", "px4"] {
         let fake = start_fake(flavour, &plan);
@@ -225,7 +225,8 @@ fn interrupted_flight_reports_what_was_flown_and_exits_6() {
     assert!(out.contains("flight INTERRUPTED"), "{out}");
     assert!(out.contains("SHORT"), "{out}");
     let rows = track_rows(&track);
-    assert!(rows.len() > 200);
+    // The wait above saw more than 200 lines, the header included.
+    assert!(rows.len() >= 200, "{} rows", rows.len());
     // The vehicle keeps flying its mission: it is past the takeoff item.
     assert!(fake.store()["count"].as_u64() == Some(65));
 }

@@ -52,7 +52,9 @@ fn heuristic_plan_is_written_and_accepted_by_evaluate() {
         plan.violations
     );
     assert!(plan.solve_seconds >= 0.0);
-    assert_eq!(plan.iterations.len(), 1);
+    // The heuristic with maximum-ratio beams, then P2's beams on its path.
+    assert_eq!(plan.iterations.len(), 2);
+    assert!(plan.iterations[1].objective_w <= plan.iterations[0].objective_w);
     assert!(
         plan.iterations[0]
             .step
@@ -199,20 +201,28 @@ fn summary_on_stdout_names_power_snr_and_rates() {
         s.contains(&format!("wrote {}", dir.path().join("plan.json").display())),
         "{s}"
     );
-    // The numbers themselves: ~129.85 W, 1.01 bps/Hz, 6.686 dB.
+    // The numbers themselves: 129.847 W with P2's beams (129.851 W with
+    // maximum-ratio beams), every rate at least 1 bps/Hz, each target's SNR
+    // above its 0 dB threshold; the summary prints what the plan says.
     assert!(
-        (plan.average_power_w - 129.851).abs() < 0.01,
+        (plan.average_power_w - 129.847).abs() < 0.005,
         "{}",
         plan.average_power_w
     );
-    assert!(
-        s.contains("user u1: 1.0100 bps/Hz") && s.contains("user u2: 1.0100 bps/Hz"),
-        "{s}"
-    );
-    assert!(
-        s.contains("target t1: SNR 6.686 dB") && s.contains("target t2: SNR 6.686 dB"),
-        "{s}"
-    );
+    for u in &plan.users {
+        assert!(u.rate_bps_hz >= 1.0, "{}: {}", u.name, u.rate_bps_hz);
+        assert!(
+            s.contains(&format!("user {}: {:.4} bps/Hz", u.name, u.rate_bps_hz)),
+            "{s}"
+        );
+    }
+    for t in &plan.targets {
+        assert!(t.snr_db >= 0.0, "{}: {}", t.name, t.snr_db);
+        assert!(
+            s.contains(&format!("target {}: SNR {:.3} dB", t.name, t.snr_db)),
+            "{s}"
+        );
+    }
 }
 
 #[test]
@@ -265,8 +275,14 @@ fn plan_is_deterministic() {
     // Only the timing may differ.
     pa.solve_seconds = 0.0;
     pb.solve_seconds = 0.0;
-    pa.iterations[0].seconds = 0.0;
-    pb.iterations[0].seconds = 0.0;
+    for it in pa.iterations.iter_mut().chain(pb.iterations.iter_mut()) {
+        it.seconds = 0.0;
+    }
+    for r in [&mut pa.report, &mut pb.report].into_iter().flatten() {
+        r.solver_seconds = None;
+        // The P2 note carries its wall time.
+        r.notes.retain(|n| !n.starts_with("P2: "));
+    }
     assert_eq!(pa, pb);
 }
 

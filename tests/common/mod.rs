@@ -238,6 +238,12 @@ pub fn run_bin(args: &[&str], limit: Duration) -> Output {
 /// The heuristic plan of paper-fig3 in `dir/plan.json` with its mission files
 /// (`--export dir`, ArduPilot flavour: `dir/plan.mission.json`).
 pub fn fig3_plan(dir: &Path) -> PathBuf {
+    fig3_plan_scheme(dir, "heuristic")
+}
+
+/// paper-fig3 planned with `scheme` into `dir` (plan.json and the --export
+/// files); returns the plan's path.
+pub fn fig3_plan_scheme(dir: &Path, scheme: &str) -> PathBuf {
     let d = dir.display().to_string();
     let scenario = root().join("missions/paper-fig3.toml");
     let o = run_bin(
@@ -247,7 +253,7 @@ pub fn fig3_plan(dir: &Path) -> PathBuf {
             "--out",
             &d,
             "--scheme",
-            "heuristic",
+            scheme,
             "--export",
             &d,
             "-q",
