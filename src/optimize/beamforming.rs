@@ -20,8 +20,8 @@ use crate::model::channel::{sinr, steering_vector, user_channel};
 use crate::model::sensing::{desired_covariance, snr_scale};
 use crate::model::{horizontal_distance, CMat, CVec};
 use crate::optimize::conic::{
-    log_block, nonneg_block, psd_block, soc_block, square_le_block, Affine, Block, ConicProblem,
-    HermVar, SolveSettings,
+    log_block, nonneg_block, psd_block, soc_block, square_le_block, zero_block, Affine, Block,
+    ConicProblem, HermVar, SolveSettings,
 };
 use crate::scenario::Scenario;
 
@@ -371,6 +371,7 @@ pub fn build_p2_scaled(
     let units: Vec<f64> = (0..n).map(|slot| power_unit(sc, geo, slot)).collect();
     let obj_unit = units.iter().sum::<f64>() / n as f64;
     let tau = tau.unwrap_or(2.0 * sc.p_max_w() / n as f64) / obj_unit;
+    let forced = forced_candidates(sc, geo);
     for slot in 0..n {
         // W[n] = ω_n W'[n]: the solver's variables are in units of ω_n.
         let omega = units[slot];
@@ -386,17 +387,25 @@ pub fn build_p2_scaled(
         for (ci, (e, g)) in geo.candidates[slot].iter().enumerate() {
             let rd = &r_d / Complex64::new(omega, 0.0);
             let alpha = p.add_vars(1);
-            let at = point.alpha[slot][ci];
-            p.add_cost(&Affine::var(alpha, 1.0), tau * (1.0 - 2.0 * at));
-            p.push(alpha_box_block(alpha));
-            let wt: Vec<HermVar> = (0..k).map(|_| p.add_herm(m)).collect();
-            for (wk, wtk) in w.iter().zip(&wt) {
-                for b in big_m_blocks(*wk, *wtk, alpha, p_max / omega) {
-                    p.push(b);
+            if forced[slot] {
+                // Presolve: α = 1 (see forced_candidates), so W̃ = W and
+                // C12–C15 and the binary penalty drop out.
+                p.push(alpha_fixed_block(alpha));
+                p.push(c3_block(&w, alpha, &rd, c3 / omega));
+                cands.push((*e, alpha, w.clone()));
+            } else {
+                let at = point.alpha[slot][ci];
+                p.add_cost(&Affine::var(alpha, 1.0), tau * (1.0 - 2.0 * at));
+                p.push(alpha_box_block(alpha));
+                let wt: Vec<HermVar> = (0..k).map(|_| p.add_herm(m)).collect();
+                for (wk, wtk) in w.iter().zip(&wt) {
+                    for b in big_m_blocks(*wk, *wtk, alpha, p_max / omega) {
+                        p.push(b);
+                    }
                 }
+                p.push(c3_block(&wt, alpha, &rd, c3 / omega));
+                cands.push((*e, alpha, wt));
             }
-            p.push(c3_block(&wt, alpha, &rd, c3 / omega));
-            cands.push((*e, alpha, wt));
             gs.push(c(g));
         }
         g_scaled.push(gs);
@@ -471,6 +480,39 @@ pub fn build_p2_scaled(
         }
     }
     (p, lay)
+}
+
+/// α = 1 (a candidate the presolve fixed).
+pub fn alpha_fixed_block(alpha: usize) -> Block {
+    zero_block(vec![Affine::var(alpha, 1.0).plus_const(-1.0)])
+}
+
+/// The presolve's α = 1: when target e's candidate slots are exactly as
+/// many as the fewest hover slots that can reach its threshold (the
+/// heuristic's count at the best per-slot SNR C3 allows, hovering above it),
+/// and none of them can sense another target, C4 needs every one of them:
+/// α = 1 there. (Measured on scale-n300: with α free, the penalty −τΣα
+/// dominates the objective and Clarabel's relative gap stalls at ~2e-6.)
+pub fn forced_candidates(sc: &Scenario, geo: &Geometry) -> Vec<bool> {
+    let need: Vec<Option<usize>> = (0..sc.e())
+        .map(|e| {
+            crate::optimize::heuristic::hover_slots(sc, e)
+                .ok()
+                .map(|h| h.0)
+        })
+        .collect();
+    let count: Vec<usize> = (0..sc.e())
+        .map(|e| {
+            geo.candidates
+                .iter()
+                .filter(|c| c.iter().any(|(ce, _)| *ce == e))
+                .count()
+        })
+        .collect();
+    geo.candidates
+        .iter()
+        .map(|c| c.len() == 1 && need[c[0].0] == Some(count[c[0].0]))
+        .collect()
 }
 
 /// α of a candidate in a solution, clamped to [0, 1].
@@ -1130,22 +1172,46 @@ mod tests {
 
     #[test]
     fn fractional_alpha_is_an_error_not_a_dropped_target() {
-        // The hover slot of the previous test, but the SCA starts from αᵗ = 0
-        // (no sensing in the start point). C4 (SNR ≥ 1) then only needs
-        // α ≥ 1/(4.66274·1.1) = 0.195 (W̃ ⪯ W near 1.1·α R_d), and the
-        // penalty τ(1 − 2αᵗ)α is positive for αᵗ < ½, so every round keeps α
-        // at that fractional floor: P2 must say so, not return a schedule
-        // without the target (α < ½ rounds to "not sensed", breaking C4).
-        let mut sc = scenario(&[([180.0, 150.0], 1.0)], true, 1);
+        // Two hover slots above t1 (one is enough: no presolve α = 1), and
+        // the SCA starts from αᵗ = 0 (no sensing in the start point). C4
+        // (SNR ≥ 1) then only needs Σα ≥ 1/(4.66274·1.1) = 0.195 (W̃ ⪯ W near
+        // 1.1·α R_d), and the penalty τ(1 − 2αᵗ)α is positive for αᵗ < ½, so
+        // every round keeps α at a fractional floor: P2 must say so, not
+        // return a schedule without the target (α < ½ rounds to "not
+        // sensed", breaking C4).
+        let mut sc = scenario(&[([180.0, 150.0], 1.0)], true, 2);
         sc.targets.truncate(1);
-        let d = hover_decision(&sc, sc.targets[0].position, 1);
+        let d = hover_decision(&sc, sc.targets[0].position, 2);
         match solve_p2(&sc, &d, &P2Options::default()) {
             Err(Error::Solver(msg)) => {
                 assert!(msg.contains("not binary"), "{msg}");
-                assert!(msg.contains("slot 1 target t1"), "{msg}");
+                assert!(msg.contains("target t1"), "{msg}");
             }
             other => panic!("expected a non-binary α error, got {other:?}"),
         }
+    }
+
+    #[test]
+    fn single_needed_candidate_is_forced_to_sense() {
+        // One hover slot above t1, which needs one (hover_slots = 1): the
+        // presolve fixes α = 1 even though the SCA starts from αᵗ = 0, so
+        // the slot senses t1 and C4 holds (SNR ≥ 1 = 0 dB).
+        let mut sc = scenario(&[([180.0, 150.0], 1.0)], true, 1);
+        sc.targets.truncate(1);
+        let d = hover_decision(&sc, sc.targets[0].position, 1);
+        let geo = geometry(&sc, &d.positions, &d.velocities);
+        assert_eq!(forced_candidates(&sc, &geo), vec![true]);
+        let r = solve_p2(&sc, &d, &P2Options::default()).unwrap();
+        assert_eq!(r.decision.sensing, vec![Some(0)]);
+        let (_, ev) = crate::evaluate::finish_plan(&sc, "test", &r.decision).unwrap();
+        // A hover "trajectory" is no mission (start and end are elsewhere);
+        // every other constraint holds.
+        let other: Vec<_> = ev
+            .violations
+            .iter()
+            .filter(|v| v.constraint != "start" && v.constraint != "end")
+            .collect();
+        assert!(other.is_empty(), "{other:?}");
     }
 
     #[test]
