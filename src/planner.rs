@@ -355,33 +355,60 @@ pub fn initial_point(sc: &Scenario, progress: Progress) -> Result<(Decision, Str
     let straight = heuristic_decision(sc, Via::Targets)?;
     let (ps, _) = finish_checked(sc, "initial", &straight)?;
     let (v_star, _) = min_power_speed(&sc.uav.rotor, sc.uav.v_max_mps);
-    let arc = arc_decision(sc, Via::Targets, v_star).ok().and_then(|d| {
+    let feasible = |d: Decision| -> Option<(Decision, f64)> {
         let (p, ev) = finish_plan(sc, "initial", &d).ok()?;
         ev.feasible().then_some((d, p.average_power_w))
-    });
-    match arc {
-        Some((d, obj)) if obj < ps.average_power_w => {
-            progress(&format!(
-                "initial point: arcs near {v_star:.2} m/s ({obj:.4} W) beat straight legs ({:.4} W)",
-                ps.average_power_w
-            ));
-            Ok((d, format!("initial point: legs lengthened into arcs flown near {v_star:.2} m/s ({obj:.4} W; straight legs {:.4} W)", ps.average_power_w)))
+    };
+    let mut best = (
+        straight,
+        ps.average_power_w,
+        "straight legs through the targets".to_string(),
+    );
+    let mut tried = vec![format!("straight legs {:.4} W", ps.average_power_w)];
+    // Legs lengthened into arcs near the power-minimising speed.
+    match arc_decision(sc, Via::Targets, v_star)
+        .ok()
+        .and_then(feasible)
+    {
+        Some((d, w)) => {
+            tried.push(format!("arcs near {v_star:.2} m/s {w:.4} W"));
+            if w < best.1 {
+                best = (
+                    d,
+                    w,
+                    format!("legs lengthened into arcs flown near {v_star:.2} m/s"),
+                );
+            }
         }
-        other => {
-            let alt = other.map_or("not feasible".to_string(), |(_, o)| format!("{o:.4} W"));
-            progress(&format!(
-                "initial point: straight legs ({:.4} W; arcs {alt})",
-                ps.average_power_w
-            ));
-            Ok((
-                straight,
-                format!(
-                    "initial point: straight legs ({:.4} W; arcs near {v_star:.2} m/s: {alt})",
-                    ps.average_power_w
-                ),
-            ))
-        }
+        None => tried.push("arcs: not feasible".into()),
     }
+    // The polyline through the users as well (baseline 1's path): with
+    // many targets the shortest path through the targets can leave legs
+    // of very different speeds, and the longer path can cost less.
+    match heuristic_decision(sc, Via::UsersAndTargets)
+        .ok()
+        .and_then(feasible)
+    {
+        Some((d, w)) => {
+            tried.push(format!("via users and targets {w:.4} W"));
+            if w < best.1 {
+                best = (
+                    d,
+                    w,
+                    "straight legs through the users and the targets".into(),
+                );
+            }
+        }
+        None => tried.push("via users and targets: not feasible".into()),
+    }
+    let note = format!(
+        "initial point: {} ({:.4} W; tried {})",
+        best.2,
+        best.1,
+        tried.join(", ")
+    );
+    progress(&note);
+    Ok((best.0, note))
 }
 
 /// The paper's proposed scheme (Algorithm 1) from the better initial point.
