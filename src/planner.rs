@@ -352,6 +352,17 @@ pub fn nearest_user_side(sc: &Scenario) -> impl Fn([f64; 2], [f64; 2]) -> bool +
 /// straight-leg heuristic and the same legs lengthened into arcs flown near
 /// the power-minimising speed; the one with the lower true objective.
 pub fn initial_point(sc: &Scenario, progress: Progress) -> Result<(Decision, String)> {
+    let mut c = initial_candidates(sc, progress)?;
+    let (d, _, note) = c.swap_remove(0);
+    Ok((d, note))
+}
+
+/// The initial points of [`initial_point`], best first: (decision, true
+/// objective, note).
+pub fn initial_candidates(
+    sc: &Scenario,
+    progress: Progress,
+) -> Result<Vec<(Decision, f64, String)>> {
     let straight = heuristic_decision(sc, Via::Targets)?;
     let (ps, _) = finish_checked(sc, "initial", &straight)?;
     let (v_star, _) = min_power_speed(&sc.uav.rotor, sc.uav.v_max_mps);
@@ -359,73 +370,86 @@ pub fn initial_point(sc: &Scenario, progress: Progress) -> Result<(Decision, Str
         let (p, ev) = finish_plan(sc, "initial", &d).ok()?;
         ev.feasible().then_some((d, p.average_power_w))
     };
-    let mut best = (
+    let mut out = vec![(
         straight,
         ps.average_power_w,
         "straight legs through the targets".to_string(),
-    );
-    let mut tried = vec![format!("straight legs {:.4} W", ps.average_power_w)];
+    )];
     // Legs lengthened into arcs near the power-minimising speed.
-    match arc_decision(sc, Via::Targets, v_star)
+    if let Some((d, w)) = arc_decision(sc, Via::Targets, v_star)
         .ok()
         .and_then(feasible)
     {
-        Some((d, w)) => {
-            tried.push(format!("arcs near {v_star:.2} m/s {w:.4} W"));
-            if w < best.1 {
-                best = (
-                    d,
-                    w,
-                    format!("legs lengthened into arcs flown near {v_star:.2} m/s"),
-                );
-            }
-        }
-        None => tried.push("arcs: not feasible".into()),
+        out.push((
+            d,
+            w,
+            format!("legs lengthened into arcs flown near {v_star:.2} m/s"),
+        ));
     }
     // The polyline through the users as well (baseline 1's path): with
     // many targets the shortest path through the targets can leave legs
     // of very different speeds, and the longer path can cost less.
-    match heuristic_decision(sc, Via::UsersAndTargets)
+    if let Some((d, w)) = heuristic_decision(sc, Via::UsersAndTargets)
         .ok()
         .and_then(feasible)
     {
-        Some((d, w)) => {
-            tried.push(format!("via users and targets {w:.4} W"));
-            if w < best.1 {
-                best = (
-                    d,
-                    w,
-                    "straight legs through the users and the targets".into(),
-                );
-            }
-        }
-        None => tried.push("via users and targets: not feasible".into()),
+        out.push((
+            d,
+            w,
+            "straight legs through the users and the targets".into(),
+        ));
     }
-    let note = format!(
-        "initial point: {} ({:.4} W; tried {})",
-        best.2,
-        best.1,
-        tried.join(", ")
-    );
-    progress(&note);
-    Ok((best.0, note))
+    out.sort_by(|a, b| a.1.total_cmp(&b.1));
+    let tried: Vec<String> = out
+        .iter()
+        .map(|c| format!("{} {:.4} W", c.2, c.1))
+        .collect();
+    for c in out.iter_mut() {
+        c.2 = format!(
+            "initial point: {} ({:.4} W; candidates: {})",
+            c.2,
+            c.1,
+            tried.join(", ")
+        );
+    }
+    progress(&out[0].2);
+    Ok(out)
 }
 
 /// The paper's proposed scheme (Algorithm 1) from the better initial point.
 pub fn plan_proposed(sc: &Scenario, progress: Progress) -> Result<Plan> {
     let t0 = Instant::now();
-    let (init, note) = initial_point(sc, progress)?;
-    let (d, iterations, mut report) = alternating_optimisation(sc, &init, "proposed", progress)?;
-    let (mut plan, _) = finish_checked(sc, "proposed", &d)?;
-    report.notes.insert(
-        0,
-        "Algorithm 1: P2 (SDR, big-M, SCA) and P4 (trust-region SCA) alternated".into(),
-    );
-    report.notes.insert(1, note);
-    plan.iterations = iterations;
-    plan.report = Some(report);
-    plan.solve_seconds = t0.elapsed().as_secs_f64();
-    Ok(plan)
+    let mut first_err = None;
+    let mut failed = Vec::new();
+    // Best initial point first; if Algorithm 1 fails from it (a P2 that no
+    // solver setting brings to Solved), the next one, and say so.
+    for (init, _, note) in initial_candidates(sc, progress)? {
+        match alternating_optimisation(sc, &init, "proposed", progress) {
+            Ok((d, iterations, mut report)) => {
+                let (mut plan, _) = finish_checked(sc, "proposed", &d)?;
+                report.notes.insert(
+                    0,
+                    "Algorithm 1: P2 (SDR, big-M, SCA) and P4 (trust-region SCA) alternated".into(),
+                );
+                report.notes.insert(1, note);
+                report.notes.extend(failed);
+                plan.iterations = iterations;
+                plan.report = Some(report);
+                plan.solve_seconds = t0.elapsed().as_secs_f64();
+                return Ok(plan);
+            }
+            Err(e) => {
+                progress(&format!(
+                    "proposed: Algorithm 1 failed from this initial point: {e}"
+                ));
+                failed.push(format!(
+                    "Algorithm 1 failed from an initial point ({note}): {e}"
+                ));
+                first_err.get_or_insert(e);
+            }
+        }
+    }
+    Err(first_err.unwrap_or_else(|| Error::Internal("no initial point".into())))
 }
 
 /// Baseline 1 (Section IV, erratum 10): the minimum-distance path through
