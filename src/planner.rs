@@ -284,14 +284,30 @@ pub fn alternating_optimisation(
         best = r4.decision;
         best_obj = r4.objective_w;
         let d = best.clone();
-        p2_step(
+        if let Err(e) = p2_step(
             &d,
             &mut best,
             &mut best_obj,
             &mut iterations,
             &mut report,
             round,
-        )?;
+        ) {
+            // The P4 plan is feasible and kept; a P2 that no solver setting
+            // brings to Solved ends the alternation (reported, not hidden).
+            progress(&format!(
+                "{label} round {round}: P2 failed ({e}); keeping the P4 plan"
+            ));
+            report.notes.push(format!(
+                "round {round}: P2 failed ({e}); the plan is round {round}'s P4 result"
+            ));
+            iterations.push(Iteration {
+                objective_w: best_obj,
+                seconds: t0.elapsed().as_secs_f64(),
+                step: Some(format!("round {round}: P2 failed: {e}")),
+                accepted: Some(false),
+            });
+            break;
+        }
         if before - best_obj <= tol * best_obj {
             break;
         }
