@@ -336,7 +336,7 @@ pub fn build_p2(
     point: &ScaPoint,
     tau: Option<f64>,
 ) -> (ConicProblem, Layout) {
-    build_p2_scaled(sc, geo, point, tau, 1.0, false)
+    build_p2_scaled(sc, geo, point, tau, 1.0, P2Variant::default())
 }
 
 /// [`build_p2`] with every user's rate target multiplied by `rate_scale`.
@@ -347,8 +347,9 @@ pub fn build_p2_scaled(
     point: &ScaPoint,
     tau: Option<f64>,
     rate_scale: f64,
-    sensing_rates: bool,
+    variant: P2Variant,
 ) -> (ConicProblem, Layout) {
+    let sensing_rates = variant.sensing_rates;
     let n = geo.hbar.len();
     let (k, m) = (sc.k(), sc.m());
     let p_max = sc.p_max_w() * (1.0 - 1e-7);
@@ -371,7 +372,11 @@ pub fn build_p2_scaled(
     let units: Vec<f64> = (0..n).map(|slot| power_unit(sc, geo, slot)).collect();
     let obj_unit = units.iter().sum::<f64>() / n as f64;
     let tau = tau.unwrap_or(2.0 * sc.p_max_w() / n as f64) / obj_unit;
-    let forced = forced_candidates(sc, geo);
+    let forced = if variant.force_alpha {
+        forced_candidates(sc, geo)
+    } else {
+        vec![false; n]
+    };
     for slot in 0..n {
         // W[n] = ω_n W'[n]: the solver's variables are in units of ω_n.
         let omega = units[slot];
@@ -648,15 +653,53 @@ pub fn check_rates_reachable(sc: &Scenario, geo: &Geometry) -> Result<()> {
     Ok(())
 }
 
-/// Solves P2 for the trajectory of `init`, starting the SCA from its beams and schedule.
+/// Which form of P2 is built (see [`solve_p2`]).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct P2Variant {
+    /// Keep the rate rows of the sensing-candidate slots.
+    pub sensing_rates: bool,
+    /// Fix α = 1 where [`forced_candidates`] says C4 needs every candidate.
+    pub force_alpha: bool,
+}
+
+/// Solves P2 for the trajectory of `init`, starting the SCA from its beams
+/// and schedule. Measured fallbacks, each reported in the result's notes:
+/// if Clarabel cannot bring the default form to Solved, the form with the
+/// presolve's α = 1 (it solves scale-n300-like instances where the binary
+/// penalty dominates the objective, and fails on others); if either is
+/// infeasible without the sensing slots' rate rows, the form with them.
 pub fn solve_p2(sc: &Scenario, init: &Decision, opts: &P2Options) -> Result<P2Result> {
-    match solve_p2_with(sc, init, opts, false) {
-        Err(Error::Infeasible(first)) => {
+    let plain = P2Variant::default();
+    let first = match solve_p2_with(sc, init, opts, plain) {
+        Err(Error::Solver(msg)) => {
+            let forced = P2Variant {
+                force_alpha: true,
+                ..plain
+            };
+            solve_p2_with(sc, init, opts, forced)
+                .map(|mut r| {
+                    r.notes
+                        .push(format!("{msg}; solved with the presolve's α = 1"));
+                    r
+                })
+                .map_err(|e| match e {
+                    Error::Solver(m2) => Error::Solver(format!("{msg}; with α = 1: {m2}")),
+                    other => other,
+                })
+        }
+        other => other,
+    };
+    match first {
+        Err(Error::Infeasible(why)) => {
             // Without the sensing slots' rates the users may be out of reach
             // (e.g. every slot senses): the exact rows then.
-            solve_p2_with(sc, init, opts, true).map(|mut r| {
+            let exact = P2Variant {
+                sensing_rates: true,
+                ..plain
+            };
+            solve_p2_with(sc, init, opts, exact).map(|mut r| {
                 r.notes.push(format!(
-                    "without the sensing slots' rates P2 was infeasible ({first}); solved with them"
+                    "without the sensing slots' rates P2 was infeasible ({why}); solved with them"
                 ));
                 r
             })
@@ -670,7 +713,7 @@ pub fn solve_p2_with(
     sc: &Scenario,
     init: &Decision,
     opts: &P2Options,
-    sensing_rates: bool,
+    variant: P2Variant,
 ) -> Result<P2Result> {
     let t0 = Instant::now();
     let geo = geometry(sc, &init.positions, &init.velocities);
@@ -691,8 +734,7 @@ pub fn solve_p2_with(
     let mut notes = Vec::new();
     for round in 0..opts.max_rounds {
         let tr = Instant::now();
-        let (prob, lay) =
-            build_p2_scaled(sc, &geo, &point, opts.tau, opts.rate_scale, sensing_rates);
+        let (prob, lay) = build_p2_scaled(sc, &geo, &point, opts.tau, opts.rate_scale, variant);
         let what = format!("P2 round {}", round + 1);
         let solved = prob.solve(&what, &opts.settings);
         if let Ok(sol) = &solved {
