@@ -669,42 +669,56 @@ pub struct P2Variant {
 /// penalty dominates the objective, and fails on others); if either is
 /// infeasible without the sensing slots' rate rows, the form with them.
 pub fn solve_p2(sc: &Scenario, init: &Decision, opts: &P2Options) -> Result<P2Result> {
-    let plain = P2Variant::default();
-    let first = match solve_p2_with(sc, init, opts, plain) {
-        Err(Error::Solver(msg)) => {
-            let forced = P2Variant {
-                force_alpha: true,
-                ..plain
-            };
-            solve_p2_with(sc, init, opts, forced)
-                .map(|mut r| {
-                    r.notes
-                        .push(format!("{msg}; solved with the presolve's α = 1"));
-                    r
-                })
-                .map_err(|e| match e {
-                    Error::Solver(m2) => Error::Solver(format!("{msg}; with α = 1: {m2}")),
-                    other => other,
-                })
+    let variants = [(false, false), (false, true), (true, false), (true, true)].map(
+        |(sensing_rates, force_alpha)| P2Variant {
+            sensing_rates,
+            force_alpha,
+        },
+    );
+    let mut failures: Vec<String> = Vec::new();
+    let mut infeasible_exact: Option<Error> = None;
+    let mut last_err: Option<Error> = None;
+    for v in variants {
+        // The exact rate rows only matter when the conservative form was
+        // infeasible; skip them after a mere solver failure of both
+        // conservative forms only if nothing was infeasible.
+        if v.sensing_rates
+            && !failures.iter().any(|f| f.contains("infeasible"))
+            && last_err.is_some()
+            && !matches!(last_err, Some(Error::Infeasible(_)))
+        {
+            continue;
         }
-        other => other,
-    };
-    match first {
-        Err(Error::Infeasible(why)) => {
-            // Without the sensing slots' rates the users may be out of reach
-            // (e.g. every slot senses): the exact rows then.
-            let exact = P2Variant {
-                sensing_rates: true,
-                ..plain
-            };
-            solve_p2_with(sc, init, opts, exact).map(|mut r| {
-                r.notes.push(format!(
-                    "without the sensing slots' rates P2 was infeasible ({why}); solved with them"
-                ));
-                r
-            })
+        match solve_p2_with(sc, init, opts, v) {
+            Ok(mut r) => {
+                r.notes.extend(failures);
+                return Ok(r);
+            }
+            Err(e) => {
+                let label = match (v.sensing_rates, v.force_alpha) {
+                    (false, false) => "P2",
+                    (false, true) => "P2 with the presolve's α = 1",
+                    (true, false) => "P2 with the sensing slots' rate rows",
+                    (true, true) => "P2 with the sensing slots' rate rows and α = 1",
+                };
+                let kind = if matches!(e, Error::Infeasible(_)) {
+                    "infeasible"
+                } else {
+                    "failed"
+                };
+                failures.push(format!("{label} {kind}: {e}"));
+                if v.sensing_rates && matches!(e, Error::Infeasible(_)) {
+                    infeasible_exact.get_or_insert(e);
+                } else {
+                    last_err = Some(e);
+                }
+            }
         }
-        other => other,
+    }
+    match (infeasible_exact, last_err) {
+        (Some(e @ Error::Infeasible(_)), _) => Err(e),
+        (_, Some(Error::Solver(_))) | (_, None) => Err(Error::Solver(failures.join("; then "))),
+        (_, Some(e)) => Err(e),
     }
 }
 
