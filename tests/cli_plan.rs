@@ -63,7 +63,10 @@ fn heuristic_plan_is_written_and_accepted_by_evaluate() {
         "{:?}",
         plan.iterations
     );
-    assert_eq!(plan.iterations[0].objective_w, plan.average_power_w);
+    assert_eq!(
+        plan.iterations.last().map(|i| i.objective_w),
+        Some(plan.average_power_w)
+    );
     assert_eq!(plan.slots.len(), 55);
     for (i, s) in plan.slots.iter().enumerate() {
         assert_eq!(s.n, i + 1);
