@@ -12,7 +12,7 @@ use crate::model::power::propulsion_power;
 use crate::optimize::arcs::lengthen;
 use crate::optimize::beamforming::{solve_p2, P2Options, P2Result};
 use crate::optimize::heuristic::{
-    heuristic_beams, heuristic_decision, heuristic_trajectory, heuristic_trajectory_with,
+    decision_of_trajectory, heuristic_decision, heuristic_trajectory, heuristic_trajectory_with,
     shortest_order, Choice, Trajectory, Via,
 };
 use crate::optimize::trajectory::{solve_p4, P4Options};
@@ -334,15 +334,7 @@ pub fn arc_decision(sc: &Scenario, via: Via, cruise: f64) -> Result<Decision> {
         sc.mission.end,
         &side,
     );
-    let beams = heuristic_beams(sc, &long)?;
-    let n = long.positions.len();
-    Ok(Decision {
-        positions: long.positions,
-        velocities: long.velocities,
-        sensing: long.sensing,
-        beams,
-        sensing_beams: vec![None; n],
-    })
+    decision_of_trajectory(sc, long)
 }
 
 /// The side of each arc: towards the user nearest to its chord's midpoint
@@ -364,17 +356,10 @@ pub fn nearest_user_side(sc: &Scenario) -> impl Fn([f64; 2], [f64; 2]) -> bool +
     }
 }
 
-/// Algorithm 1's initial point (step 1, which the paper leaves open): the
-/// straight-leg heuristic and the same legs lengthened into arcs flown near
-/// the power-minimising speed; the one with the lower true objective.
-pub fn initial_point(sc: &Scenario, progress: Progress) -> Result<(Decision, String)> {
-    let mut c = initial_candidates(sc, progress)?;
-    let (d, _, note) = c.swap_remove(0);
-    Ok((d, note))
-}
-
-/// The initial points of [`initial_point`], best first: (decision, true
-/// objective, note).
+/// Algorithm 1's initial points (step 1, which the paper leaves open): the
+/// straight-leg heuristic, the same legs lengthened into arcs flown near the
+/// power-minimising speed, and the polyline through users and targets; best
+/// first: (decision, true objective, note).
 pub fn initial_candidates(
     sc: &Scenario,
     progress: Progress,
@@ -432,7 +417,7 @@ pub fn initial_candidates(
     Ok(out)
 }
 
-/// The paper's proposed scheme (Algorithm 1) from the better initial point.
+/// The paper's proposed scheme (Algorithm 1) from the best initial point.
 pub fn plan_proposed(sc: &Scenario, progress: Progress) -> Result<Plan> {
     let t0 = Instant::now();
     let mut first_err = None;
@@ -710,15 +695,7 @@ pub fn plan_best(sc: &Scenario, progress: Progress) -> Result<Plan> {
     let (proposed, searched) = rayon::join(
         || plan_proposed(sc, progress),
         || -> Result<Plan> {
-            let beams = heuristic_beams(sc, &chosen_traj)?;
-            let n = chosen_traj.positions.len();
-            let straight = Decision {
-                positions: chosen_traj.positions.clone(),
-                velocities: chosen_traj.velocities.clone(),
-                sensing: chosen_traj.sensing.clone(),
-                beams,
-                sensing_beams: vec![None; n],
-            };
+            let straight = decision_of_trajectory(sc, chosen_traj.clone())?;
             let (init, note) = better_of_straight_and_arcs(sc, straight, &choice, progress)?;
             let (d, iterations, mut report) =
                 alternating_optimisation(sc, &init, "best", progress)?;
@@ -774,15 +751,7 @@ fn better_of_straight_and_arcs(
             )
         })
         .and_then(|t| {
-            let beams = heuristic_beams(sc, &t).ok()?;
-            let n = t.positions.len();
-            let d = Decision {
-                positions: t.positions,
-                velocities: t.velocities,
-                sensing: t.sensing,
-                beams,
-                sensing_beams: vec![None; n],
-            };
+            let d = decision_of_trajectory(sc, t).ok()?;
             let (p, ev) = finish_plan(sc, "initial", &d).ok()?;
             ev.feasible().then_some((d, p.average_power_w))
         });

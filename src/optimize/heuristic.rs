@@ -763,7 +763,12 @@ pub fn heuristic_beams(sc: &Scenario, traj: &Trajectory) -> Result<Vec<Vec<CVec>
 
 /// The whole heuristic decision: trajectory, schedule and beams.
 pub fn heuristic_decision(sc: &Scenario, via: Via) -> Result<Decision> {
-    let traj = heuristic_trajectory(sc, via)?;
+    decision_of_trajectory(sc, heuristic_trajectory(sc, via)?)
+}
+
+/// A trajectory with its schedule and the heuristic's beams
+/// ([`heuristic_beams`]) as a decision.
+pub fn decision_of_trajectory(sc: &Scenario, traj: Trajectory) -> Result<Decision> {
     let beams = heuristic_beams(sc, &traj)?;
     let n = traj.positions.len();
     Ok(Decision {
