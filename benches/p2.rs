@@ -94,7 +94,13 @@ fn main() {
         println!("p2 bench: run with `cargo bench --bench p2`");
         return;
     }
-    let ok_small = run("paper-fig3", 3);
+    // RUST_LOG=isac_planner=debug shows every SCA round and, on scale-n300,
+    // every master/pricing iteration of the slot decomposition.
+    let _ = tracing_subscriber::fmt()
+        .with_env_filter(tracing_subscriber::EnvFilter::from_default_env())
+        .with_writer(std::io::stderr)
+        .try_init();
+    let ok_small = std::env::var_os("ISAC_BENCH_SKIP_FIG3").is_some() || run("paper-fig3", 3);
     let ok_large = run("scale-n300", 1);
     if !(ok_small && ok_large) {
         std::process::exit(1);

@@ -23,6 +23,7 @@ use crate::optimize::conic::{
     log_block, nonneg_block, psd_block, soc_block, square_le_block, zero_block, Affine, Block,
     ConicProblem, HermVar, SolveSettings,
 };
+use crate::optimize::p2_slots::{solve_round_by_slots, SlotOptions, SlotWarmStart};
 use crate::scenario::Scenario;
 
 /// Options of the inner SCA loop of P2.
@@ -43,7 +44,37 @@ pub struct P2Options {
     /// Also stop when a round changes the objective by less than this (W);
     /// the alternating optimisation sets it from its own tolerance.
     pub min_gain_w: f64,
+    /// How each SCA round is solved (see [`P2Method`]).
+    pub method: P2Method,
     pub settings: SolveSettings,
+}
+
+/// How one SCA round of P2 is solved.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub enum P2Method {
+    /// [`P2Method::Slots`] when N·K exceeds [`SLOTS_ABOVE`], else joint.
+    #[default]
+    Auto,
+    /// One SDP over all slots.
+    Joint,
+    /// Decomposition over the slots ([`crate::optimize::p2_slots`]).
+    Slots,
+}
+
+/// N·K above which [`P2Method::Auto`] decomposes (measured: the joint SDP
+/// takes ~2 s a round at N·K = 110 (paper-fig3) and does not finish a round
+/// in 25 min at N·K = 1200 (scale-n300)).
+pub const SLOTS_ABOVE: usize = 400;
+
+impl P2Method {
+    /// Whether a P2 with `n` slots and `k` users is decomposed.
+    pub fn decomposes(self, n: usize, k: usize) -> bool {
+        match self {
+            P2Method::Auto => n * k > SLOTS_ABOVE,
+            P2Method::Joint => false,
+            P2Method::Slots => true,
+        }
+    }
 }
 
 impl Default for P2Options {
@@ -54,6 +85,7 @@ impl Default for P2Options {
             rel_tol: 1e-6,
             min_gain_w: 0.0,
             rate_scale: 1.0,
+            method: P2Method::Auto,
             settings: SolveSettings::default(),
         }
     }
@@ -172,6 +204,10 @@ pub struct Layout {
     pub mu: Vec<Vec<usize>>,
     pub phi: Vec<Vec<usize>>,
     pub r: Vec<Vec<usize>>,
+    /// Each slot's variables, `start..end` (see [`push_slot`]).
+    pub slots: Vec<(usize, usize)>,
+    /// Q if the variables are W' = Qᴴ W Q (see [`real_basis`]).
+    pub basis: Option<CMat>,
 }
 
 /// Safety margins so that the extracted beams meet the exact constraints
@@ -339,141 +375,281 @@ pub fn build_p2(
     build_p2_scaled(sc, geo, point, tau, 1.0, P2Variant::default())
 }
 
-/// [`build_p2`] with every user's rate target multiplied by `rate_scale`.
-#[allow(clippy::needless_range_loop)]
-pub fn build_p2_scaled(
-    sc: &Scenario,
-    geo: &Geometry,
-    point: &ScaPoint,
-    tau: Option<f64>,
-    rate_scale: f64,
-    variant: P2Variant,
-) -> (ConicProblem, Layout) {
-    let sensing_rates = variant.sensing_rates;
-    let n = geo.hbar.len();
-    let (k, m) = (sc.k(), sc.m());
-    let p_max = sc.p_max_w() * (1.0 - 1e-7);
-    let r_d = desired_covariance(m, sc.uav.antenna_spacing_wavelengths, sc.p_d_w());
-    let c3 = sc.sensing.beampattern_tolerance * sc.p_d_w() * (1.0 - 1e-5);
-    let mut p = ConicProblem::new();
-    let mut lay = Layout {
-        w: vec![],
-        unit: vec![],
-        cand: vec![],
-        mu: vec![],
-        phi: vec![],
-        r: vec![],
+/// What every slot of one P2 build shares: the power units ω_n, the
+/// objective unit, τ in objective units, the presolve's α = 1 and the form.
+#[derive(Debug, Clone)]
+pub struct P2Frame {
+    pub n: usize,
+    pub p_max: f64,
+    pub r_d: CMat,
+    /// C3's bound tol·P_d (W), shrunk by a safety margin.
+    pub c3: f64,
+    pub units: Vec<f64>,
+    pub obj_unit: f64,
+    /// τ of C11b in objective units.
+    pub tau: f64,
+    pub forced: Vec<bool>,
+    pub sensing_rates: bool,
+    /// Q of [`real_basis`] if P2 is built in that basis (W' = Qᴴ W Q real
+    /// symmetric, M×M PSD cones instead of 2M×2M), else None.
+    pub basis: Option<CMat>,
+    /// H̄_k[n], G_e[n] and R_d in the basis the problem is built in.
+    pub hbar: Vec<Vec<CMat>>,
+    pub g: Vec<Vec<CMat>>,
+}
+
+/// Q = (1/√2)[[I, jI], [J, −jJ]] (M = 2p; for M = 2p + 1 a middle row and
+/// column √2·e_p), unitary, with Qᴴ A Q real for every centro-Hermitian A
+/// (J A* J = A, J the exchange matrix; Lee 1980). Every matrix P2 uses is
+/// one: a aᴴ for a ULA steering vector a = [1, e^{jx}, …, e^{j(M−1)x}]
+/// satisfies J a* = e^{−j(M−1)x} a, so J (a aᴴ)* J = a aᴴ.
+pub fn centro_hermitian_basis(m: usize) -> CMat {
+    let p = m / 2;
+    let s = std::f64::consts::FRAC_1_SQRT_2;
+    let mut q = CMat::zeros(m, m);
+    for i in 0..p {
+        q[(i, i)] = Complex64::new(s, 0.0);
+        q[(i, m - p + i)] = Complex64::new(0.0, s);
+        q[(m - 1 - i, i)] = Complex64::new(s, 0.0);
+        q[(m - 1 - i, m - p + i)] = Complex64::new(0.0, -s);
+    }
+    if m % 2 == 1 {
+        q[(p, p)] = Complex64::new(1.0, 0.0);
+    }
+    q
+}
+
+/// Qᴴ A Q, and whether it is real (imaginary parts ≤ 1e-12 of the largest entry).
+fn to_real_basis(q: &CMat, a: &CMat) -> (CMat, bool) {
+    let t = q.adjoint() * a * q;
+    let big = t.iter().fold(0.0f64, |m, v| m.max(v.norm()));
+    let real = t.iter().all(|v| v.im.abs() <= 1e-12 * big.max(1e-300));
+    (t.map(|v| Complex64::new(v.re, 0.0)), real)
+}
+
+/// The data of P2 (H̄, G, R_d) in the basis of [`centro_hermitian_basis`]
+/// if all of them are real there — then the real symmetric W' = Qᴴ W Q
+/// lose nothing: for any feasible Hermitian W', Re W' is feasible with the
+/// same objective (every row is Tr(W' A) with A real symmetric, Re keeps
+/// W' ⪰ 0 and the big-M PSD rows, and ‖Re(ΣW̃') − R_d'‖_F ≤ ‖ΣW̃' − R_d'‖_F) —
+/// else None and the data as they are.
+pub fn real_basis(m: usize, geo: &Geometry, r_d: &CMat) -> BasisData {
+    let q = centro_hermitian_basis(m);
+    let mut all_real = true;
+    let mut conv = |a: &CMat| {
+        let (t, real) = to_real_basis(&q, a);
+        all_real &= real;
+        t
     };
-    let mut g_scaled: Vec<Vec<CMat>> = Vec::with_capacity(n);
+    let hbar: Vec<Vec<CMat>> = geo
+        .hbar
+        .iter()
+        .map(|hs| hs.iter().map(&mut conv).collect())
+        .collect();
+    let g: Vec<Vec<CMat>> = geo
+        .candidates
+        .iter()
+        .map(|cs| cs.iter().map(|(_, g)| conv(g)).collect())
+        .collect();
+    let rd = conv(r_d);
+    if all_real {
+        BasisData {
+            basis: Some(q),
+            hbar,
+            g,
+            r_d: rd,
+        }
+    } else {
+        BasisData {
+            basis: None,
+            hbar: geo.hbar.clone(),
+            g: geo
+                .candidates
+                .iter()
+                .map(|cs| cs.iter().map(|(_, g)| g.clone()).collect())
+                .collect(),
+            r_d: r_d.clone(),
+        }
+    }
+}
+
+/// P2's data in the basis it is built in (see [`real_basis`]).
+#[derive(Debug, Clone)]
+pub struct BasisData {
+    pub basis: Option<CMat>,
+    pub hbar: Vec<Vec<CMat>>,
+    pub g: Vec<Vec<CMat>>,
+    pub r_d: CMat,
+}
+
+/// The frame of a P2 build (see [`P2Frame`]).
+pub fn p2_frame(sc: &Scenario, geo: &Geometry, tau: Option<f64>, variant: P2Variant) -> P2Frame {
+    let n = geo.hbar.len();
     // The objective in units of the mean slot power unit, so Clarabel's
     // absolute gap tolerance is small against it. (Measured on paper-fig3:
     // measuring it in the communication slots' unit, or moving the sensing
     // slots' bulk power into an offset row, makes Clarabel stall.)
     let units: Vec<f64> = (0..n).map(|slot| power_unit(sc, geo, slot)).collect();
     let obj_unit = units.iter().sum::<f64>() / n as f64;
-    let tau = tau.unwrap_or(2.0 * sc.p_max_w() / n as f64) / obj_unit;
-    let forced = if variant.force_alpha {
-        forced_candidates(sc, geo)
-    } else {
-        vec![false; n]
-    };
-    for slot in 0..n {
-        // W[n] = ω_n W'[n]: the solver's variables are in units of ω_n.
-        let omega = units[slot];
-        let c = |x: &CMat| x * Complex64::new(omega, 0.0);
-        let w: Vec<HermVar> = (0..k).map(|_| p.add_herm(m)).collect();
-        for wk in &w {
-            p.add_cost(&wk.trace(), omega / (n as f64 * obj_unit));
-            p.push(psd_w_block(*wk));
-        }
-        p.push(c1_block(&w, p_max, omega));
-        let mut cands = Vec::new();
-        let mut gs = Vec::new();
-        for (ci, (e, g)) in geo.candidates[slot].iter().enumerate() {
-            let rd = &r_d / Complex64::new(omega, 0.0);
-            let alpha = p.add_vars(1);
-            if forced[slot] {
-                // Presolve: α = 1 (see forced_candidates), so W̃ = W and
-                // C12–C15 and the binary penalty drop out.
-                p.push(alpha_fixed_block(alpha));
-                p.push(c3_block(&w, alpha, &rd, c3 / omega));
-                cands.push((*e, alpha, w.clone()));
-            } else {
-                let at = point.alpha[slot][ci];
-                p.add_cost(&Affine::var(alpha, 1.0), tau * (1.0 - 2.0 * at));
-                p.push(alpha_box_block(alpha));
-                let wt: Vec<HermVar> = (0..k).map(|_| p.add_herm(m)).collect();
-                for (wk, wtk) in w.iter().zip(&wt) {
-                    for b in big_m_blocks(*wk, *wtk, alpha, p_max / omega) {
-                        p.push(b);
-                    }
+    let r_d = desired_covariance(sc.m(), sc.uav.antenna_spacing_wavelengths, sc.p_d_w());
+    let BasisData {
+        basis,
+        hbar,
+        g,
+        r_d,
+    } = real_basis(sc.m(), geo, &r_d);
+    P2Frame {
+        n,
+        p_max: sc.p_max_w() * (1.0 - 1e-7),
+        r_d,
+        basis,
+        hbar,
+        g,
+        c3: sc.sensing.beampattern_tolerance * sc.p_d_w() * (1.0 - 1e-5),
+        tau: tau.unwrap_or(2.0 * sc.p_max_w() / n as f64) / obj_unit,
+        units,
+        obj_unit,
+        forced: if variant.force_alpha {
+            forced_candidates(sc, geo)
+        } else {
+            vec![false; n]
+        },
+        sensing_rates: variant.sensing_rates,
+    }
+}
+
+/// The variables of one slot of P2, which [`push_slot`] allocates as one
+/// contiguous range `start..end` of the problem's variables.
+#[derive(Debug, Clone)]
+pub struct SlotVars {
+    pub start: usize,
+    pub end: usize,
+    pub w: Vec<HermVar>,
+    /// Per candidate: (target, α index, W̃_{k,e} per user).
+    pub cand: Vec<(usize, usize, Vec<HermVar>)>,
+    /// ω_n G_e[n] per candidate (the C4 coefficients in the slot's unit).
+    pub g: Vec<CMat>,
+    pub mu: Vec<usize>,
+    pub phi: Vec<usize>,
+    pub r: Vec<usize>,
+}
+
+/// Slot n's part of P2: its variables, its share of the objective (mean
+/// transmit power, the C11b penalty) and every constraint that involves only
+/// this slot: W ⪰ 0, C1, the big-M C12–C15, C3, C5, and C2a/C2b with the
+/// per-slot log of C2c where the slot carries rate rows. The constraints
+/// that couple slots (C2c's averages, C4, C6) are left to the caller.
+pub fn push_slot(
+    p: &mut ConicProblem,
+    sc: &Scenario,
+    geo: &Geometry,
+    point: &ScaPoint,
+    fr: &P2Frame,
+    slot: usize,
+) -> SlotVars {
+    let (k, m, n) = (sc.k(), sc.m(), fr.n);
+    let start = p.n_vars;
+    // W[n] = ω_n W'[n]: the solver's variables are in units of ω_n.
+    let omega = fr.units[slot];
+    let c = |x: &CMat| x * Complex64::new(omega, 0.0);
+    let real = fr.basis.is_some();
+    let w: Vec<HermVar> = (0..k).map(|_| p.add_matrix(m, real)).collect();
+    for wk in &w {
+        p.add_cost(&wk.trace(), omega / (n as f64 * fr.obj_unit));
+        p.push(psd_w_block(*wk));
+    }
+    p.push(c1_block(&w, fr.p_max, omega));
+    let mut cands = Vec::new();
+    let mut gs = Vec::new();
+    for (ci, ((e, _), g)) in geo.candidates[slot].iter().zip(&fr.g[slot]).enumerate() {
+        let rd = &fr.r_d / Complex64::new(omega, 0.0);
+        let alpha = p.add_vars(1);
+        if fr.forced[slot] {
+            // Presolve: α = 1 (see forced_candidates), so W̃ = W and
+            // C12–C15 and the binary penalty drop out.
+            p.push(alpha_fixed_block(alpha));
+            p.push(c3_block(&w, alpha, &rd, fr.c3 / omega));
+            cands.push((*e, alpha, w.clone()));
+        } else {
+            let at = point.alpha[slot][ci];
+            p.add_cost(&Affine::var(alpha, 1.0), fr.tau * (1.0 - 2.0 * at));
+            p.push(alpha_box_block(alpha));
+            let wt: Vec<HermVar> = (0..k).map(|_| p.add_matrix(m, real)).collect();
+            for (wk, wtk) in w.iter().zip(&wt) {
+                for b in big_m_blocks(*wk, *wtk, alpha, fr.p_max / omega) {
+                    p.push(b);
                 }
-                p.push(c3_block(&wt, alpha, &rd, c3 / omega));
-                cands.push((*e, alpha, wt));
             }
-            gs.push(c(g));
+            p.push(c3_block(&wt, alpha, &rd, fr.c3 / omega));
+            cands.push((*e, alpha, wt));
         }
-        g_scaled.push(gs);
-        if cands.len() > 1 {
-            let a: Vec<usize> = cands.iter().map(|c| c.1).collect();
-            p.push(alpha_sum_block(&a, 1.0));
-        }
-        let mut mus = Vec::with_capacity(k);
-        let mut phis = Vec::with_capacity(k);
-        let mut rs = Vec::with_capacity(k);
-        // Slots that may sense carry no rate rows: their covariance is held
-        // near R_d (≈ P_d, 1e4–1e5 times a communication slot's power), which
-        // makes the SINR rows there badly scaled (measured: Clarabel stalls on
-        // long-T and baseline-1 trajectories). Counting their rate as zero is
-        // conservative — the evaluator counts it, so rates only come out higher.
-        // `sensing_rates` keeps them (solve_p2 does so when the rates cannot
-        // be met without the sensing slots').
-        let rate_rows = sensing_rates || geo.candidates[slot].is_empty();
-        for kk in (0..k).filter(|_| rate_rows) {
-            let mu = p.add_vars(1);
-            let phi = p.add_vars(1);
-            let r = p.add_vars(1);
-            let hb = c(&geo.hbar[slot][kk]);
-            let (t, s) = aux_scales(point.mu[slot][kk], point.phi[slot][kk]);
-            p.push(aux_bounds_block(mu, phi, s));
-            p.push(c2a_block(
-                w[kk],
-                &hb,
-                mu,
-                phi,
-                point.mu[slot][kk] / t,
-                point.phi[slot][kk] / s,
-                t,
-                s,
-            ));
-            p.push(c2b_block(&w, kk, &hb, phi, s));
-            p.push(c2c_log_block(r, mu, t));
-            mus.push(mu);
-            phis.push(phi);
-            rs.push(r);
-        }
-        lay.w.push(w);
-        lay.unit.push(omega);
-        lay.cand.push(cands);
-        lay.mu.push(mus);
-        lay.phi.push(phis);
-        lay.r.push(rs);
+        gs.push(c(g));
     }
-    for (kk, u) in sc.users.iter().enumerate() {
-        let r: Vec<usize> = lay.r.iter().filter_map(|rs| rs.get(kk).copied()).collect();
-        p.push(c2c_sum_block(
-            &r,
-            n,
-            u.min_rate_bps_hz * rate_scale * (1.0 + RATE_MARGIN) + 1e-7,
+    if cands.len() > 1 {
+        let a: Vec<usize> = cands.iter().map(|c| c.1).collect();
+        p.push(alpha_sum_block(&a, 1.0));
+    }
+    let mut mus = Vec::with_capacity(k);
+    let mut phis = Vec::with_capacity(k);
+    let mut rs = Vec::with_capacity(k);
+    // Slots that may sense carry no rate rows: their covariance is held
+    // near R_d (≈ P_d, 1e4–1e5 times a communication slot's power), which
+    // makes the SINR rows there badly scaled (measured: Clarabel stalls on
+    // long-T and baseline-1 trajectories). Counting their rate as zero is
+    // conservative — the evaluator counts it, so rates only come out higher.
+    // `sensing_rates` keeps them (solve_p2 does so when the rates cannot
+    // be met without the sensing slots').
+    let rate_rows = fr.sensing_rates || geo.candidates[slot].is_empty();
+    for kk in (0..k).filter(|_| rate_rows) {
+        let mu = p.add_vars(1);
+        let phi = p.add_vars(1);
+        let r = p.add_vars(1);
+        let hb = c(&fr.hbar[slot][kk]);
+        let (t, s) = aux_scales(point.mu[slot][kk], point.phi[slot][kk]);
+        p.push(aux_bounds_block(mu, phi, s));
+        p.push(c2a_block(
+            w[kk],
+            &hb,
+            mu,
+            phi,
+            point.mu[slot][kk] / t,
+            point.phi[slot][kk] / s,
+            t,
+            s,
         ));
+        p.push(c2b_block(&w, kk, &hb, phi, s));
+        p.push(c2c_log_block(r, mu, t));
+        mus.push(mu);
+        phis.push(phi);
+        rs.push(r);
     }
+    SlotVars {
+        start,
+        end: p.n_vars,
+        w,
+        cand: cands,
+        g: gs,
+        mu: mus,
+        phi: phis,
+        r: rs,
+    }
+}
+
+/// User k's C2c right-hand side in nats per slot: R_min·scale with the
+/// safety margin (see [`c2c_sum_block`]).
+pub fn c2c_target(sc: &Scenario, k: usize, rate_scale: f64) -> f64 {
+    sc.users[k].min_rate_bps_hz * rate_scale * (1.0 + RATE_MARGIN) + 1e-7
+}
+
+/// The sensing rows that couple slots: C4 per target over its candidates,
+/// and C6 where a target has more candidates than N_s^max.
+pub fn push_sensing_rows(p: &mut ConicProblem, sc: &Scenario, slots: &[&SlotVars]) {
     for (e, t) in sc.targets.iter().enumerate() {
         let mut terms: Vec<(HermVar, &CMat)> = Vec::new();
         let mut alphas = Vec::new();
-        for slot in 0..n {
-            for (ci, (ce, alpha, wt)) in lay.cand[slot].iter().enumerate() {
+        for sv in slots {
+            for ((ce, alpha, wt), g) in sv.cand.iter().zip(&sv.g) {
                 if *ce == e {
-                    let g = &g_scaled[slot][ci];
                     terms.extend(wt.iter().map(|w| (*w, g)));
                     alphas.push(*alpha);
                 }
@@ -484,7 +660,56 @@ pub fn build_p2_scaled(
             p.push(alpha_sum_block(&alphas, t.max_sensing_slots as f64));
         }
     }
-    (p, lay)
+}
+
+impl Layout {
+    /// The layout of slots allocated by [`push_slot`], in slot order.
+    pub fn of_slots(slots: Vec<SlotVars>, units: &[f64], basis: Option<CMat>) -> Layout {
+        let mut lay = Layout {
+            basis,
+            w: vec![],
+            unit: units.to_vec(),
+            cand: vec![],
+            mu: vec![],
+            phi: vec![],
+            r: vec![],
+            slots: vec![],
+        };
+        for sv in slots {
+            lay.w.push(sv.w);
+            lay.cand.push(sv.cand);
+            lay.mu.push(sv.mu);
+            lay.phi.push(sv.phi);
+            lay.r.push(sv.r);
+            lay.slots.push((sv.start, sv.end));
+        }
+        lay
+    }
+}
+
+/// [`build_p2`] with every user's rate target multiplied by `rate_scale`.
+pub fn build_p2_scaled(
+    sc: &Scenario,
+    geo: &Geometry,
+    point: &ScaPoint,
+    tau: Option<f64>,
+    rate_scale: f64,
+    variant: P2Variant,
+) -> (ConicProblem, Layout) {
+    let fr = p2_frame(sc, geo, tau, variant);
+    let mut p = ConicProblem::new();
+    let slots: Vec<SlotVars> = (0..fr.n)
+        .map(|slot| push_slot(&mut p, sc, geo, point, &fr, slot))
+        .collect();
+    for kk in 0..sc.k() {
+        let r: Vec<usize> = slots
+            .iter()
+            .filter_map(|sv| sv.r.get(kk).copied())
+            .collect();
+        p.push(c2c_sum_block(&r, fr.n, c2c_target(sc, kk, rate_scale)));
+    }
+    push_sensing_rows(&mut p, sc, &slots.iter().collect::<Vec<_>>());
+    (p, Layout::of_slots(slots, &fr.units, fr.basis.clone()))
 }
 
 /// α = 1 (a candidate the presolve fixed).
@@ -585,7 +810,13 @@ pub fn covariances_of(lay: &Layout, x: &[f64]) -> Vec<Vec<CMat>> {
         .zip(&lay.unit)
         .map(|(ws, u)| {
             ws.iter()
-                .map(|w| w.value(x) * Complex64::new(*u, 0.0))
+                .map(|w| {
+                    let v = w.value(x) * Complex64::new(*u, 0.0);
+                    match &lay.basis {
+                        Some(q) => q * v * q.adjoint(),
+                        None => v,
+                    }
+                })
                 .collect()
         })
         .collect()
@@ -651,6 +882,15 @@ pub fn check_rates_reachable(sc: &Scenario, geo: &Geometry) -> Result<()> {
         }
     }
     Ok(())
+}
+
+/// One SCA round's solution in the joint layout, however it was solved.
+struct RoundSolution {
+    x: Vec<f64>,
+    lay: Layout,
+    n_psd: usize,
+    iterations: u32,
+    solver_seconds: f64,
 }
 
 /// Which form of P2 is built (see [`solve_p2`]).
@@ -746,18 +986,66 @@ pub fn solve_p2_with(
     let mut last: Option<(Vec<f64>, Layout, usize)> = None;
     let mut prev_obj = f64::INFINITY;
     let mut notes = Vec::new();
+    let decompose = opts.method.decomposes(n, sc.k());
+    // Where the decomposition starts each round: the last covariances (the
+    // initial beams w wᴴ in round 1) and the last round's prices.
+    let mut slot_start = SlotWarmStart {
+        covariances: init
+            .beams
+            .iter()
+            .map(|bs| bs.iter().map(|w| w * w.adjoint()).collect())
+            .collect(),
+        lambda: None,
+    };
     for round in 0..opts.max_rounds {
         let tr = Instant::now();
-        let (prob, lay) = build_p2_scaled(sc, &geo, &point, opts.tau, opts.rate_scale, variant);
         let what = format!("P2 round {}", round + 1);
-        let solved = prob.solve(&what, &opts.settings);
-        if let Ok(sol) = &solved {
-            notes.extend(
-                sol.attempts
-                    .iter()
-                    .map(|a| format!("{a}; solved with the next settings")),
-            );
-        }
+        let solved = if decompose {
+            solve_round_by_slots(
+                sc,
+                &geo,
+                &point,
+                opts.tau,
+                opts.rate_scale,
+                variant,
+                &opts.settings,
+                &SlotOptions::default(),
+                &slot_start,
+            )
+            .map(|r| {
+                tracing::debug!(
+                    round = round + 1,
+                    iterations = r.iterations,
+                    rel_gap = r.rel_gap,
+                    "P2 round by slot decomposition"
+                );
+                notes.extend(r.notes.iter().map(|m| format!("{what}: {m}")));
+                slot_start.lambda = Some(r.lambda.clone());
+                RoundSolution {
+                    x: r.x,
+                    lay: r.lay,
+                    n_psd: r.n_psd_cones,
+                    iterations: r.solver_iterations,
+                    solver_seconds: r.solver_seconds,
+                }
+            })
+        } else {
+            let (prob, lay) = build_p2_scaled(sc, &geo, &point, opts.tau, opts.rate_scale, variant);
+            prob.solve(&what, &opts.settings).map(|sol| {
+                notes.extend(
+                    sol.attempts
+                        .iter()
+                        .map(|a| format!("{a}; solved with the next settings")),
+                );
+                RoundSolution {
+                    x: sol.x,
+                    lay,
+                    n_psd: prob.n_psd_cones(),
+                    iterations: sol.iterations,
+                    solver_seconds: sol.seconds + sol.failed_seconds,
+                }
+            })
+        };
         let sol = match solved {
             Ok(sol) => sol,
             Err(Error::Solver(msg)) if msg.contains("PrimalInfeasible") => {
@@ -774,6 +1062,7 @@ pub fn solve_p2_with(
             }
             Err(e) => return Err(e),
         };
+        let lay = sol.lay;
         let x = &sol.x;
         let tx: f64 = lay
             .w
@@ -793,19 +1082,20 @@ pub fn solve_p2_with(
             objective_w: obj,
             seconds: tr.elapsed().as_secs_f64(),
             solver_iterations: sol.iterations,
-            solver_seconds: sol.seconds + sol.failed_seconds,
+            solver_seconds: sol.solver_seconds,
         });
         // Next SCA point: (μ, φ̄) recomputed from this solution's W (so that
         // μφ̄ = Tr(W_k H̄_k) holds exactly and the bound of C2a is tight there),
         // α of this solution.
         let covs = covariances_of(&lay, x);
         point = sca_point_from_covariances(&geo, &covs, &lay, x);
+        slot_start.covariances = covs;
         let binary = point
             .alpha
             .iter()
             .flatten()
             .all(|a| *a < 1e-4 || *a > 1.0 - 1e-4);
-        let n_psd = prob.n_psd_cones();
+        let n_psd = sol.n_psd;
         // The propulsion part is constant in P2: converge on the transmit part
         // (relative), or stop once a round gains less than `min_gain_w`.
         let change = (prev_obj - tx).abs();
@@ -1063,6 +1353,31 @@ impl Lcg {
 mod tests {
     use super::*;
 
+    #[test]
+    fn centro_hermitian_basis_is_unitary_and_makes_steering_products_real() {
+        // For M = 2 … 7 and a ULA phase step x = 2π·0.5·cos θ with cos θ = 0.3:
+        // QᴴQ = I, and Qᴴ a aᴴ Q is real while a aᴴ itself is not.
+        for m in 2..8 {
+            let q = centro_hermitian_basis(m);
+            assert!(
+                (q.adjoint() * &q - CMat::identity(m, m)).norm() < 1e-12,
+                "M = {m}"
+            );
+            let a = crate::model::channel::steering_vector_cos(0.3, m, 0.5);
+            let aa = &a * a.adjoint();
+            assert!(aa.iter().any(|v| v.im.abs() > 0.1));
+            let (t, real) = to_real_basis(&q, &aa);
+            assert!(real, "M = {m}");
+            assert!((&q * t * q.adjoint() - aa).norm() < 1e-12, "M = {m}");
+        }
+        // A matrix that is not centro-Hermitian stays complex: no basis then.
+        let mut g = CMat::zeros(2, 2);
+        g[(0, 1)] = Complex64::new(0.0, 1.0);
+        g[(1, 0)] = Complex64::new(0.0, -1.0);
+        g[(0, 0)] = Complex64::new(1.0, 0.0);
+        assert!(!to_real_basis(&centro_hermitian_basis(2), &g).1);
+    }
+
     fn scenario(users: &[([f64; 2], f64)], targets: bool, n: usize) -> Scenario {
         let text = std::fs::read_to_string(concat!(
             env!("CARGO_MANIFEST_DIR"),
@@ -1302,7 +1617,7 @@ mod tests {
 
     /// A 1×1 "Hermitian" variable: one real entry at index `i`.
     fn scalar(i: usize) -> HermVar {
-        HermVar { start: i, m: 1 }
+        HermVar::complex(i, 1)
     }
 
     /// Sets a 2×2 Hermitian variable to [[a, b + jc], [b − jc, d]] in x.
@@ -1333,7 +1648,7 @@ mod tests {
     fn c1_block_hand_value() {
         // W'_1 = diag(1, 2), W'_2 = diag(0.5, 0.5), ω = 2, P_max = 10:
         // slack = P_max − ω Σ Tr(W'_k) = 10 − 2·(3 + 1) = 2, one ≥ 0 row.
-        let (w1, w2) = (HermVar { start: 0, m: 2 }, HermVar { start: 4, m: 2 });
+        let (w1, w2) = (HermVar::complex(0, 2), HermVar::complex(4, 2));
         let mut x = vec![0.0; 8];
         set2(&mut x, w1, 1.0, 0.3, -0.2, 2.0);
         set2(&mut x, w2, 0.5, 0.0, 0.7, 0.5);
@@ -1435,7 +1750,7 @@ mod tests {
         // Σ W̃ − R_d = [[0, 0.1 + 0.1j], [0.1 − 0.1j, 0.1]],
         // ‖·‖_F² = 0 + 2·(0.01 + 0.01) + 0.01 = 0.05; bound α·0.1 = 0.1.
         // The cone is (α·bound, coords) with ‖coords‖ = ‖Σ W̃ − αR_d‖_F.
-        let (w1, w2, alpha) = (HermVar { start: 0, m: 2 }, HermVar { start: 4, m: 2 }, 8);
+        let (w1, w2, alpha) = (HermVar::complex(0, 2), HermVar::complex(4, 2), 8);
         let mut x = vec![0.0; 9];
         set2(&mut x, w1, 0.5, 0.0, 0.0, 0.5);
         set2(&mut x, w2, 0.0, -0.4, 0.1, 0.1);
@@ -1462,7 +1777,7 @@ mod tests {
         // W̃_1 = diag(½, ½): aᴴW̃_1a = 1; W̃_2 = [[0, −0.4 + 0.1j], ·, 0.1]]:
         // aᴴW̃_2a = 0.1 + 0.8 = 0.9. Σ Tr(W̃ G) = 1 + 2·0.9 = 2.8; SNR^th = 1.5:
         // slack = 1.3.
-        let (w1, w2) = (HermVar { start: 0, m: 2 }, HermVar { start: 4, m: 2 });
+        let (w1, w2) = (HermVar::complex(0, 2), HermVar::complex(4, 2));
         let mut x = vec![0.0; 8];
         set2(&mut x, w1, 0.5, 0.0, 0.0, 0.5);
         set2(&mut x, w2, 0.0, -0.4, 0.1, 0.1);

@@ -184,26 +184,41 @@ impl SymAffine {
 }
 
 /// A complex Hermitian M×M matrix variable W = X + jY stored as M² reals:
-/// X_ij for i ≤ j, then Y_ij for i < j.
+/// X_ij for i ≤ j, then Y_ij for i < j. With `real`, W = X is real
+/// symmetric and only the M(M+1)/2 entries of X exist (P2 in a basis where
+/// all its data are real, see `beamforming::real_basis`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct HermVar {
     pub start: usize,
     pub m: usize,
+    pub real: bool,
 }
 
 impl HermVar {
-    /// Number of real variables for an M×M Hermitian matrix.
-    pub fn len(m: usize) -> usize {
-        m * m
+    /// A complex Hermitian variable at `start`.
+    pub fn complex(start: usize, m: usize) -> HermVar {
+        HermVar {
+            start,
+            m,
+            real: false,
+        }
+    }
+    /// Number of real variables for an M×M Hermitian matrix (real: symmetric).
+    pub fn len(m: usize, real: bool) -> usize {
+        if real {
+            m * (m + 1) / 2
+        } else {
+            m * m
+        }
     }
     /// Index of X_ij (real part), any order of i, j.
     pub fn re(&self, i: usize, j: usize) -> usize {
         let (i, j) = if i <= j { (i, j) } else { (j, i) };
         self.start + j * (j + 1) / 2 + i
     }
-    /// Index of Y_ij for i < j (imaginary part; Y_ji = −Y_ij).
+    /// Index of Y_ij for i < j (imaginary part; Y_ji = −Y_ij); complex only.
     pub fn im(&self, i: usize, j: usize) -> usize {
-        debug_assert!(i < j);
+        debug_assert!(i < j && !self.real);
         self.start + self.m * (self.m + 1) / 2 + j * (j - 1) / 2 + i
     }
     /// Tr(W) = Σ X_ii.
@@ -213,14 +228,17 @@ impl HermVar {
             constant: 0.0,
         }
     }
-    /// Tr(W G) for Hermitian G: Σ_i X_ii G_ii + 2 Σ_{i<j} (X_ij Re G_ij + Y_ij Im G_ij).
+    /// Tr(W G) for Hermitian G: Σ_i X_ii G_ii + 2 Σ_{i<j} (X_ij Re G_ij + Y_ij Im G_ij)
+    /// (for a real W, G's imaginary part is ignored: the caller's G is real).
     pub fn inner(&self, g: &CMat) -> Affine {
         let mut terms = Vec::with_capacity(self.m * self.m);
         for i in 0..self.m {
             terms.push((self.re(i, i), g[(i, i)].re));
             for j in i + 1..self.m {
                 terms.push((self.re(i, j), 2.0 * g[(i, j)].re));
-                terms.push((self.im(i, j), 2.0 * g[(i, j)].im));
+                if !self.real {
+                    terms.push((self.im(i, j), 2.0 * g[(i, j)].im));
+                }
             }
         }
         Affine {
@@ -228,9 +246,19 @@ impl HermVar {
             constant: 0.0,
         }
     }
-    /// The real embedding [[X, −Y], [Y, X]] (2M×2M), PSD iff W is.
+    /// The real embedding [[X, −Y], [Y, X]] (2M×2M), PSD iff W is; for a
+    /// real W, X itself (M×M).
     pub fn embed(&self) -> SymAffine {
         let m = self.m;
+        if self.real {
+            let mut s = SymAffine::zeros(m);
+            for i in 0..m {
+                for j in i..m {
+                    *s.get_mut(i, j) = Affine::var(self.re(i, j), 1.0);
+                }
+            }
+            return s;
+        }
         let mut s = SymAffine::zeros(2 * m);
         for i in 0..m {
             for j in i..m {
@@ -260,10 +288,31 @@ impl HermVar {
             out.push(Affine::var(self.re(i, i), 1.0).plus_const(-g[(i, i)].re));
             for j in i + 1..self.m {
                 out.push(Affine::var(self.re(i, j), s2).plus_const(-s2 * g[(i, j)].re));
-                out.push(Affine::var(self.im(i, j), s2).plus_const(-s2 * g[(i, j)].im));
+                if self.real {
+                    // ‖W − G‖_F with real W: G's imaginary part is a constant
+                    // coordinate (zero for the real data P2 builds).
+                    if g[(i, j)].im != 0.0 {
+                        out.push(Affine::constant(-s2 * g[(i, j)].im));
+                    }
+                } else {
+                    out.push(Affine::var(self.im(i, j), s2).plus_const(-s2 * g[(i, j)].im));
+                }
             }
         }
         out
+    }
+    /// Writes W into a solution vector (the inverse of [`HermVar::value`];
+    /// W's lower triangle is taken as the conjugate of its upper one).
+    pub fn set(&self, x: &mut [f64], w: &CMat) {
+        for i in 0..self.m {
+            x[self.re(i, i)] = w[(i, i)].re;
+            for j in i + 1..self.m {
+                x[self.re(i, j)] = w[(i, j)].re;
+                if !self.real {
+                    x[self.im(i, j)] = w[(i, j)].im;
+                }
+            }
+        }
     }
     /// Reads W back from a solution vector.
     pub fn value(&self, x: &[f64]) -> CMat {
@@ -273,7 +322,8 @@ impl HermVar {
         for i in 0..m {
             w[(i, i)] = Complex64::new(x[self.re(i, i)], 0.0);
             for j in i + 1..m {
-                let v = Complex64::new(x[self.re(i, j)], x[self.im(i, j)]);
+                let im = if self.real { 0.0 } else { x[self.im(i, j)] };
+                let v = Complex64::new(x[self.re(i, j)], im);
                 w[(i, j)] = v;
                 w[(j, i)] = v.conj();
             }
@@ -300,6 +350,10 @@ pub struct ConicProblem {
 #[derive(Debug, Clone)]
 pub struct ConicSolution {
     pub x: Vec<f64>,
+    /// Clarabel's dual variables, one per row, in row order: with s = b − Ax
+    /// ∈ K (see [`ConicProblem::push`]) the Lagrangian is qᵀx − zᵀs, so a
+    /// nonnegative row's z ≥ 0 is the objective's price of that row.
+    pub z: Vec<f64>,
     pub status: SolverStatus,
     pub objective: f64,
     pub iterations: u32,
@@ -415,9 +469,14 @@ impl ConicProblem {
     }
     /// Adds a Hermitian M×M matrix variable.
     pub fn add_herm(&mut self, m: usize) -> HermVar {
+        self.add_matrix(m, false)
+    }
+    /// Adds a Hermitian (or, with `real`, real symmetric) M×M matrix variable.
+    pub fn add_matrix(&mut self, m: usize, real: bool) -> HermVar {
         HermVar {
-            start: self.add_vars(HermVar::len(m)),
+            start: self.add_vars(HermVar::len(m, real)),
             m,
+            real,
         }
     }
     /// Adds c·e to the linear objective (e's constant is dropped).
@@ -446,6 +505,34 @@ impl ConicProblem {
             self.b.push(e.constant);
         }
         self.cones.push(block.cone);
+    }
+    /// The objective qᵀx and the largest violation of the zero and
+    /// nonnegative rows at x (for checking a solution obtained otherwise).
+    pub fn check_linear_rows(&self, x: &[f64]) -> (f64, f64) {
+        let mut s = self.b.clone();
+        for ((&i, &j), &v) in self.rows_i.iter().zip(&self.rows_j).zip(&self.rows_v) {
+            s[i] -= v * x[j];
+        }
+        let mut worst = 0.0f64;
+        let mut row = 0;
+        for c in &self.cones {
+            let d = match c {
+                SupportedConeT::ZeroConeT(d) => {
+                    worst = s[row..row + d].iter().fold(worst, |w, v| w.max(v.abs()));
+                    *d
+                }
+                SupportedConeT::NonnegativeConeT(d) => {
+                    worst = s[row..row + d].iter().fold(worst, |w, v| w.max(-v));
+                    *d
+                }
+                SupportedConeT::SecondOrderConeT(d) => *d,
+                SupportedConeT::PSDTriangleConeT(d) => d * (d + 1) / 2,
+                _ => 3,
+            };
+            row += d;
+        }
+        let obj = self.q.iter().zip(x).map(|(q, x)| q * x).sum();
+        (obj, worst)
     }
     /// Number of constraint rows so far.
     pub fn n_rows(&self) -> usize {
@@ -582,6 +669,7 @@ impl ConicProblem {
         let sol = &solver.solution;
         Ok(ConicSolution {
             x: sol.x.clone(),
+            z: sol.z.clone(),
             status: sol.status,
             objective: sol.obj_val,
             iterations: sol.iterations,
@@ -598,10 +686,30 @@ mod tests {
     use num_complex::Complex64;
 
     #[test]
+    fn herm_set_is_the_inverse_of_value() {
+        // W = [[2, 1+i], [1−i, 3]] written and read back unchanged.
+        let h = HermVar::complex(1, 2);
+        let w = CMat::from_row_slice(
+            2,
+            2,
+            &[
+                Complex64::new(2.0, 0.0),
+                Complex64::new(1.0, 1.0),
+                Complex64::new(1.0, -1.0),
+                Complex64::new(3.0, 0.0),
+            ],
+        );
+        let mut x = vec![0.0; 5];
+        h.set(&mut x, &w);
+        assert_eq!(x[0], 0.0);
+        assert!((h.value(&x) - w).norm() < 1e-15);
+    }
+
+    #[test]
     fn herm_inner_matches_complex_trace() {
         // W = [[2, 1+i],[1−i, 3]], G = [[1, 2−i],[2+i, 4]]:
         // Tr(WG) = 2·1 + (1+i)(2+i) + (1−i)(2−i) + 3·4 = 2 + (1+3i) + (1−3i) + 12 = 16.
-        let h = HermVar { start: 0, m: 2 };
+        let h = HermVar::complex(0, 2);
         let mut x = vec![0.0; 4];
         x[h.re(0, 0)] = 2.0;
         x[h.re(1, 1)] = 3.0;
@@ -639,7 +747,7 @@ mod tests {
     #[test]
     fn embedding_of_hermitian_is_real_symmetric_form() {
         // W = [[1, i],[−i, 1]] → [[1,0,0,−1],[0,1,1,0],[0,1,1,0],[−1,0,0,1]].
-        let h = HermVar { start: 0, m: 2 };
+        let h = HermVar::complex(0, 2);
         let mut x = vec![0.0; 4];
         x[h.re(0, 0)] = 1.0;
         x[h.re(1, 1)] = 1.0;
@@ -661,7 +769,7 @@ mod tests {
     #[test]
     fn frobenius_coords_norm() {
         // W = [[1, i],[−i, 1]], G = 0: ‖W‖_F² = 1 + 1 + 2·1 = 4.
-        let h = HermVar { start: 0, m: 2 };
+        let h = HermVar::complex(0, 2);
         let mut x = vec![0.0; 4];
         x[h.re(0, 0)] = 1.0;
         x[h.re(1, 1)] = 1.0;

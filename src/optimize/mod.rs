@@ -6,6 +6,7 @@ pub mod arcs;
 pub mod beamforming;
 pub mod conic;
 pub mod heuristic;
+pub mod p2_slots;
 pub mod trajectory;
 pub mod zero_forcing;
 

@@ -1,0 +1,580 @@
+//! One SCA round of P2 (Section III-A) solved by decomposition over the
+//! time slots (Dantzig–Wolfe), for long missions where the joint SDP is too
+//! large for Clarabel (scale-n300: ~1280 PSD cones of 16×16, 10–60 s per
+//! interior-point iteration).
+//!
+//! Structure used: in one SCA round P2 is convex, and its slots couple only
+//! through C2c's K average-rate rows, C4's E accumulated-SNR rows and C6's
+//! E slot counts. C4 and C6 involve only the slots that may sense (the
+//! presolve's candidates), so those slots — the *core* — stay together in a
+//! small master problem; every other slot is a communication-only slot that
+//! touches the rest of the problem through its K per-slot rates r_k[n] alone.
+//!
+//! - **Master** (restricted): the core slots' full P2 blocks, plus for each
+//!   communication slot n a convex combination Σ_j θ_{n,j} = 1 of known
+//!   solutions ("columns") of its slot problem, and the K rate rows
+//!   Σ_core r + Σ_{n,j} θ_{n,j} r^{(n,j)} + σ_k ≥ N R_k (σ_k ≥ 0 an elastic
+//!   slack at a large cost, so the master is feasible from the first column).
+//!   Its duals λ_k on the rate rows price a nat of user k's rate.
+//! - **Pricing**: for each communication slot, independently (in parallel),
+//!   min cost_n(x) − Σ_k λ_k r_k[n] over that slot's P2 blocks — a small SDP
+//!   with K PSD cones. Its optimum minus the best known column's value is the
+//!   slot's reduced cost rc_n ≤ 0; a column with rc_n < 0 is added.
+//! - **Bounds**: the master's objective is an upper bound on the round's
+//!   optimum (its solution is feasible: a convex combination of feasible
+//!   points of a convex set), master + Σ_n rc_n a lower bound (Lagrangian
+//!   duality); stop when they are within `rel_gap`.
+//!
+//! The round's solution is written back in the joint problem's layout
+//! ([`Layout`]), so the SCA update, the rank-one extraction and every report
+//! are the same as for the joint solve.
+
+use rayon::prelude::*;
+
+use crate::error::{Error, Result};
+use crate::model::CMat;
+use crate::optimize::beamforming::{
+    aux_scales, c2c_sum_block, c2c_target, p2_frame, push_sensing_rows, push_slot, Geometry,
+    Layout, P2Frame, P2Variant, ScaPoint, SlotVars,
+};
+use crate::optimize::conic::{
+    nonneg_block, zero_block, Affine, ConicProblem, HermVar, SolveSettings,
+};
+use crate::scenario::Scenario;
+use num_complex::Complex64;
+
+/// Options of the slot decomposition.
+#[derive(Debug, Clone)]
+pub struct SlotOptions {
+    /// Largest number of master/pricing iterations per SCA round.
+    pub max_iterations: usize,
+    /// Stop when (upper − lower bound) ≤ this × the transmit part of the
+    /// objective (the C11b penalty, a constant at binary α, left out).
+    pub rel_gap: f64,
+}
+
+impl Default for SlotOptions {
+    fn default() -> Self {
+        SlotOptions {
+            max_iterations: 60,
+            rel_gap: 1e-7,
+        }
+    }
+}
+
+/// A known solution of one communication slot's problem: its variables (the
+/// slot's range, from 0), its share of the objective and its rates (nats).
+#[derive(Debug, Clone)]
+pub struct Column {
+    pub x: Vec<f64>,
+    pub cost: f64,
+    pub r: Vec<f64>,
+}
+
+impl Column {
+    /// cost − λ·r, the column's value in the Lagrangian at prices λ.
+    pub fn value(&self, lambda: &[f64]) -> f64 {
+        self.cost - self.r.iter().zip(lambda).map(|(r, l)| r * l).sum::<f64>()
+    }
+}
+
+/// Where a round starts: every slot's covariances W_k[n] (the previous
+/// round's solution, or the initial plan's beams), and the previous prices.
+#[derive(Debug, Clone)]
+pub struct SlotWarmStart {
+    pub covariances: Vec<Vec<CMat>>,
+    pub lambda: Option<Vec<f64>>,
+}
+
+/// One SCA round solved by decomposition.
+#[derive(Debug, Clone)]
+pub struct SlotRound {
+    /// The solution in the joint problem's layout.
+    pub x: Vec<f64>,
+    pub lay: Layout,
+    pub n_psd_cones: usize,
+    pub lambda: Vec<f64>,
+    /// Master/pricing iterations.
+    pub iterations: usize,
+    /// Clarabel iterations over all master and pricing solves.
+    pub solver_iterations: u32,
+    /// Clarabel's solve time, summed over solves (s).
+    pub solver_seconds: f64,
+    /// (upper − lower)/|upper| at the end (None if a pricing solve failed
+    /// in the last iteration, so no lower bound is known).
+    pub rel_gap: Option<f64>,
+    pub notes: Vec<String>,
+}
+
+/// The communication-only slots (no sensing candidate, so no C4/C6 terms)
+/// and the core (every other slot).
+pub fn split_slots(geo: &Geometry) -> (Vec<usize>, Vec<usize>) {
+    (0..geo.hbar.len()).partition(|&s| !geo.candidates[s].is_empty())
+}
+
+/// A slot's share of the objective, Σ_k ω_n Tr(W'_k)/(N·unit), read from
+/// `x` (the slot's variables at `sv`'s indices).
+pub fn slot_cost(sv: &SlotVars, fr: &P2Frame, slot: usize, x: &[f64]) -> f64 {
+    sv.w.iter().map(|w| w.trace().eval(x)).sum::<f64>() * fr.units[slot]
+        / (fr.n as f64 * fr.obj_unit)
+}
+
+/// Pricing: min cost_n − Σ_k λ_k r_k[n] over slot n's P2 blocks (objective
+/// multiplied by N for Clarabel, which sees O(1) numbers then).
+#[allow(clippy::too_many_arguments)]
+pub fn price_slot(
+    sc: &Scenario,
+    geo: &Geometry,
+    point: &ScaPoint,
+    fr: &P2Frame,
+    slot: usize,
+    lambda: &[f64],
+    settings: &SolveSettings,
+) -> Result<(Column, u32, f64)> {
+    let mut p = ConicProblem::new();
+    let sv = push_slot(&mut p, sc, geo, point, fr, slot);
+    for (&r, l) in sv.r.iter().zip(lambda) {
+        p.q[r] -= l;
+    }
+    for q in p.q.iter_mut() {
+        *q *= fr.n as f64;
+    }
+    let sol = p.solve(&format!("P2 slot {} pricing", slot + 1), settings)?;
+    let col = Column {
+        cost: slot_cost(&sv, fr, slot, &sol.x),
+        r: sv.r.iter().map(|&i| sol.x[i]).collect(),
+        x: sol.x,
+    };
+    Ok((col, sol.iterations, sol.seconds + sol.failed_seconds))
+}
+
+/// A column of slot n from given covariances W_k[n] (the previous round's
+/// solution, or the initial plan's beams w wᴴ): W as given, the auxiliaries
+/// at this round's SCA point — computed from that W — where C2a holds with
+/// equality and r = ln(1 + μ), so the column satisfies the round's rows.
+pub fn column_of_covariances(
+    sv: &SlotVars,
+    fr: &P2Frame,
+    point: &ScaPoint,
+    slot: usize,
+    covs: &[CMat],
+) -> Column {
+    let mut x = vec![0.0; sv.end - sv.start];
+    let omega = Complex64::new(fr.units[slot], 0.0);
+    let local = |i: usize| i - sv.start;
+    for (w, c) in sv.w.iter().zip(covs) {
+        let shifted = HermVar {
+            start: w.start - sv.start,
+            ..*w
+        };
+        let c = match &fr.basis {
+            Some(q) => q.adjoint() * c * q,
+            None => c.clone(),
+        };
+        shifted.set(&mut x, &(c / omega));
+    }
+    let mut r = Vec::with_capacity(sv.r.len());
+    for k in 0..sv.r.len() {
+        let (mu, phi) = (point.mu[slot][k], point.phi[slot][k]);
+        let (t, s) = aux_scales(mu, phi);
+        x[local(sv.mu[k])] = mu / t;
+        x[local(sv.phi[k])] = phi / s;
+        // A hair below ln(1 + μ), so the exponential cone holds strictly.
+        let rk = mu.max(0.0).ln_1p() * (1.0 - 1e-9);
+        x[local(sv.r[k])] = rk;
+        r.push(rk);
+    }
+    let cost = covs.iter().map(|c| c.trace().re).sum::<f64>() / (fr.n as f64 * fr.obj_unit);
+    Column { x, cost, r }
+}
+
+/// The scale of the rate prices: the largest, over communication slots and
+/// users, of the marginal power of a nat alone on the channel at the SCA
+/// point, (1 + μᵗ)/ḡ in objective units (ḡ = ‖h‖²/σ²; from P = (e^r − 1)/ḡ).
+pub fn price_scale(geo: &Geometry, point: &ScaPoint, fr: &P2Frame, comm: &[usize]) -> f64 {
+    comm.iter()
+        .flat_map(|&slot| {
+            geo.hbar[slot]
+                .iter()
+                .zip(&point.mu[slot])
+                .map(|(hb, mu)| (1.0 + mu.max(0.0)) / hb.trace().re.max(1e-300))
+        })
+        .fold(0.0f64, f64::max)
+        / (fr.n as f64 * fr.obj_unit)
+}
+
+/// How many times the elastic slack's price is raised (×4 each) before a
+/// master that still needs it is declared infeasible.
+const MAX_ESCALATIONS: usize = 10;
+
+/// The restricted master's solution.
+struct Master {
+    x: Vec<f64>,
+    core: Vec<SlotVars>,
+    theta: Vec<Vec<usize>>,
+    lambda: Vec<f64>,
+    slack: Vec<f64>,
+    objective: f64,
+    /// The transmit part of the objective (no C11b penalty, no slack).
+    transmit: f64,
+    iterations: u32,
+    seconds: f64,
+}
+
+/// Solves the restricted master over the given columns.
+#[allow(clippy::too_many_arguments)]
+fn solve_master(
+    sc: &Scenario,
+    geo: &Geometry,
+    point: &ScaPoint,
+    fr: &P2Frame,
+    core: &[usize],
+    columns: &[Vec<Column>],
+    rate_scale: f64,
+    penalty: f64,
+    settings: &SolveSettings,
+) -> Result<Master> {
+    let mut p = ConicProblem::new();
+    let core_vars: Vec<SlotVars> = core
+        .iter()
+        .map(|&slot| push_slot(&mut p, sc, geo, point, fr, slot))
+        .collect();
+    let mut theta = Vec::with_capacity(columns.len());
+    for cols in columns {
+        let ids: Vec<usize> = cols
+            .iter()
+            .map(|c| {
+                let t = p.add_vars(1);
+                p.add_cost(&Affine::var(t, 1.0), c.cost);
+                t
+            })
+            .collect();
+        p.push(nonneg_block(
+            ids.iter().map(|&t| Affine::var(t, 1.0)).collect(),
+        ));
+        let mut sum = Affine::constant(-1.0);
+        for &t in &ids {
+            sum = sum.plus_var(t, 1.0);
+        }
+        p.push(zero_block(vec![sum]));
+        theta.push(ids);
+    }
+    let k = sc.k();
+    let slack0 = p.add_vars(k);
+    p.add_cost(
+        &Affine {
+            terms: (0..k).map(|i| (slack0 + i, 1.0)).collect(),
+            constant: 0.0,
+        },
+        penalty,
+    );
+    p.push(nonneg_block(
+        (0..k).map(|i| Affine::var(slack0 + i, 1.0)).collect(),
+    ));
+    let mut rows = Vec::with_capacity(k);
+    for kk in 0..k {
+        let r: Vec<usize> = core_vars
+            .iter()
+            .filter_map(|sv| sv.r.get(kk).copied())
+            .collect();
+        let mut block = c2c_sum_block(&r, fr.n, c2c_target(sc, kk, rate_scale));
+        let mut e = std::mem::take(&mut block.slacks[0]).plus_var(slack0 + kk, 1.0);
+        for (cols, ids) in columns.iter().zip(&theta) {
+            for (c, &t) in cols.iter().zip(ids) {
+                e = e.plus_var(t, c.r[kk]);
+            }
+        }
+        block.slacks[0] = e;
+        rows.push(p.n_rows());
+        p.push(block);
+    }
+    push_sensing_rows(&mut p, sc, &core_vars.iter().collect::<Vec<_>>());
+    let sol = p.solve("P2 master", settings)?;
+    let transmit = core
+        .iter()
+        .zip(&core_vars)
+        .map(|(&slot, sv)| slot_cost(sv, fr, slot, &sol.x))
+        .sum::<f64>()
+        + columns
+            .iter()
+            .zip(&theta)
+            .flat_map(|(cols, ids)| cols.iter().zip(ids).map(|(c, &t)| c.cost * sol.x[t]))
+            .sum::<f64>();
+    Ok(Master {
+        transmit,
+        lambda: rows.iter().map(|&r| sol.z[r].max(0.0)).collect(),
+        slack: (0..k).map(|i| sol.x[slack0 + i].max(0.0)).collect(),
+        objective: sol.objective,
+        iterations: sol.iterations,
+        seconds: sol.seconds + sol.failed_seconds,
+        core: core_vars,
+        theta,
+        x: sol.x,
+    })
+}
+
+/// One SCA round of P2 by slot decomposition (see the module doc).
+#[allow(clippy::too_many_arguments)]
+pub fn solve_round_by_slots(
+    sc: &Scenario,
+    geo: &Geometry,
+    point: &ScaPoint,
+    tau: Option<f64>,
+    rate_scale: f64,
+    variant: P2Variant,
+    settings: &SolveSettings,
+    opts: &SlotOptions,
+    start: &SlotWarmStart,
+) -> Result<SlotRound> {
+    let fr = p2_frame(sc, geo, tau, variant);
+    // The joint layout, for writing the solution back (and its size).
+    let mut joint = ConicProblem::new();
+    let all: Vec<SlotVars> = (0..fr.n)
+        .map(|slot| push_slot(&mut joint, sc, geo, point, &fr, slot))
+        .collect();
+    let n_psd = joint.n_psd_cones();
+    let n_vars = joint.n_vars;
+    drop(joint);
+    let (core, comm) = split_slots(geo);
+    let mut notes = Vec::new();
+    let mut solver_iterations = 0u32;
+    let mut solver_seconds = 0.0;
+    // Elastic slack's price: ten times the largest marginal price of a nat
+    // (see price_scale), raised tenfold while a converged master still
+    // leans on the slack.
+    let mut penalty = 10.0 * price_scale(geo, point, &fr, &comm);
+    let mut columns: Vec<Vec<Column>> = comm
+        .iter()
+        .map(|&slot| {
+            vec![column_of_covariances(
+                &all[slot],
+                &fr,
+                point,
+                slot,
+                &start.covariances[slot],
+            )]
+        })
+        .collect();
+    let price_all = |lambda: &[f64]| -> Vec<Result<(Column, u32, f64)>> {
+        comm.par_iter()
+            .map(|&slot| price_slot(sc, geo, point, &fr, slot, lambda, settings))
+            .collect()
+    };
+    // Columns at the previous round's prices.
+    if let Some(lambda) = &start.lambda {
+        for (cols, res) in columns.iter_mut().zip(price_all(lambda)) {
+            match res {
+                Ok((c, it, s)) => {
+                    solver_iterations += it;
+                    solver_seconds += s;
+                    cols.push(c);
+                }
+                Err(e) => notes.push(format!("{e}; slot skipped in this pricing")),
+            }
+        }
+    }
+    let mut escalations = 0;
+    let mut iterations = 0;
+    let mut last_gap;
+    let master = loop {
+        iterations += 1;
+        let master = solve_master(
+            sc, geo, point, &fr, &core, &columns, rate_scale, penalty, settings,
+        )?;
+        solver_iterations += master.iterations;
+        solver_seconds += master.seconds;
+        let priced = price_all(&master.lambda);
+        let mut rc_sum = 0.0;
+        let mut priced_all = true;
+        for (cols, res) in columns.iter_mut().zip(priced) {
+            match res {
+                Ok((c, it, s)) => {
+                    solver_iterations += it;
+                    solver_seconds += s;
+                    let best = cols
+                        .iter()
+                        .map(|c| c.value(&master.lambda))
+                        .fold(f64::INFINITY, f64::min);
+                    let rc = c.value(&master.lambda) - best;
+                    if rc < 0.0 {
+                        rc_sum += rc;
+                        cols.push(c);
+                    }
+                }
+                Err(e) => {
+                    priced_all = false;
+                    notes.push(format!("{e}; slot skipped in this pricing"));
+                }
+            }
+        }
+        let scale = master.transmit.abs().max(1e-12);
+        let gap = priced_all.then_some(-rc_sum / scale);
+        last_gap = gap;
+        tracing::debug!(
+            iteration = iterations,
+            master_objective = master.objective,
+            rel_gap = gap,
+            slack = master.slack.iter().sum::<f64>(),
+            "P2 slot decomposition"
+        );
+        let converged = gap.is_some_and(|g| g <= opts.rel_gap);
+        let slack_used = master.slack.iter().any(|s| *s > 1e-9);
+        if slack_used {
+            // The columns cannot meet the rates at this price yet: raise it,
+            // so the next pricing offers more rate (the prices fall back to
+            // their true values once the slack is unused).
+            if converged && escalations >= MAX_ESCALATIONS {
+                return Err(Error::Infeasible(format!(
+                    "P2 (slot decomposition): the average rates cannot be met on this trajectory (rate shortfall {:?} nats over the mission at the largest price tried)",
+                    master.slack
+                )));
+            }
+            if escalations < MAX_ESCALATIONS {
+                escalations += 1;
+                penalty *= 4.0;
+            }
+        } else if converged {
+            break master;
+        }
+        if iterations >= opts.max_iterations {
+            if slack_used {
+                return Err(Error::Solver(format!(
+                    "P2 (slot decomposition): no feasible master after {iterations} iterations (rate shortfall {:?})",
+                    master.slack
+                )));
+            }
+            notes.push(format!(
+                "P2 slot decomposition stopped at its limit of {iterations} iterations with relative gap {}; its feasible solution is used",
+                gap.map_or("unknown".into(), |g| format!("{g:.2e}"))
+            ));
+            break master;
+        }
+    };
+    // Back to the joint layout: the core slots from the master, every
+    // communication slot as its convex combination of columns.
+    let mut x = vec![0.0; n_vars];
+    for (sv, &slot) in master.core.iter().zip(&core) {
+        let dst = all[slot].start;
+        x[dst..dst + (sv.end - sv.start)].copy_from_slice(&master.x[sv.start..sv.end]);
+    }
+    for ((cols, ids), &slot) in columns.iter().zip(&master.theta).zip(&comm) {
+        let th: Vec<f64> = ids.iter().map(|&t| master.x[t].max(0.0)).collect();
+        let total: f64 = th.iter().sum();
+        let dst = all[slot].start;
+        for (c, t) in cols.iter().zip(&th) {
+            let w = if total > 0.0 { t / total } else { 0.0 };
+            for (xi, ci) in x[dst..dst + c.x.len()].iter_mut().zip(&c.x) {
+                *xi += w * ci;
+            }
+        }
+    }
+    Ok(SlotRound {
+        x,
+        lay: Layout::of_slots(all, &fr.units, fr.basis.clone()),
+        n_psd_cones: n_psd,
+        lambda: master.lambda,
+        iterations,
+        solver_iterations,
+        solver_seconds,
+        rel_gap: last_gap,
+        notes,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::optimize::beamforming::{build_p2_scaled, geometry, sca_point_from_beams};
+    use crate::optimize::heuristic::{heuristic_decision, Via};
+
+    fn fig3() -> Scenario {
+        let path =
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("missions/paper-fig3.toml");
+        Scenario::from_path(&path).expect("bundled scenario")
+    }
+
+    #[test]
+    fn column_value_is_cost_minus_priced_rates() {
+        // cost 2, rates (1, 3) nats at prices (0.5, 0.25): 2 − 0.5 − 0.75 = 0.75.
+        let c = Column {
+            x: vec![],
+            cost: 2.0,
+            r: vec![1.0, 3.0],
+        };
+        assert!((c.value(&[0.5, 0.25]) - 0.75).abs() < 1e-15);
+    }
+
+    #[test]
+    fn decomposed_round_matches_the_joint_sdp_on_paper_fig3() {
+        // The same convex round solved both ways: the decomposition's
+        // objective (mean transmit power) equals the joint SDP's within the
+        // decomposition's gap, and its solution meets the joint rows.
+        let sc = fig3();
+        let d = heuristic_decision(&sc, Via::Targets).expect("heuristic");
+        let geo = geometry(&sc, &d.positions, &d.velocities);
+        let point = sca_point_from_beams(&sc, &geo, &d.beams, &d.sensing);
+        let v = P2Variant::default();
+        let settings = SolveSettings::default();
+        let (prob, lay) = build_p2_scaled(&sc, &geo, &point, None, 1.0, v);
+        let joint = prob.solve("joint", &settings).expect("joint P2 round");
+        let split = solve_round_by_slots(
+            &sc,
+            &geo,
+            &point,
+            None,
+            1.0,
+            v,
+            &settings,
+            &SlotOptions::default(),
+            &SlotWarmStart {
+                covariances: d
+                    .beams
+                    .iter()
+                    .map(|bs| bs.iter().map(|w| w * w.adjoint()).collect())
+                    .collect(),
+                lambda: None,
+            },
+        )
+        .expect("decomposed P2 round");
+        let tx = |lay: &Layout, x: &[f64]| -> f64 {
+            lay.w
+                .iter()
+                .zip(&lay.unit)
+                .map(|(ws, u)| u * ws.iter().map(|w| w.trace().eval(x)).sum::<f64>())
+                .sum::<f64>()
+        };
+        let (a, b) = (tx(&lay, &joint.x), tx(&split.lay, &split.x));
+        eprintln!(
+            "joint {a:.9e} W ({} iterations); decomposed {b:.9e} W ({} master/pricing iterations, gap {:?}, {} Clarabel iterations)",
+            joint.iterations, split.iterations, split.rel_gap, split.solver_iterations
+        );
+        assert!(
+            split.rel_gap.is_some_and(|g| g <= 1e-7),
+            "{:?}",
+            split.rel_gap
+        );
+        assert!((a - b).abs() <= 1e-5 * a, "joint {a} W vs decomposed {b} W");
+        assert_eq!(split.lay.slots, lay.slots);
+        // The decomposed solution meets the joint problem's linear rows
+        // (C1, C2b, C2c's averages, C4, C5/C6) and has its objective.
+        let (obj, worst) = prob.check_linear_rows(&split.x);
+        assert!(worst <= 1e-6, "worst linear-row violation {worst}");
+        assert!(
+            (obj - joint.objective).abs() <= 1e-5 * joint.objective.abs(),
+            "{obj} vs {}",
+            joint.objective
+        );
+        // Every user's average rate row holds for the decomposed solution.
+        for kk in 0..sc.k() {
+            let total: f64 = split
+                .lay
+                .r
+                .iter()
+                .filter_map(|r| r.get(kk))
+                .map(|&i| split.x[i])
+                .sum();
+            let need = sc.n_slots() as f64 * c2c_target(&sc, kk, 1.0) * std::f64::consts::LN_2;
+            assert!(total >= need * (1.0 - 1e-7), "user {kk}: {total} < {need}");
+        }
+    }
+}
