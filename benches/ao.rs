@@ -6,6 +6,7 @@
 //! (`ISAC_BENCH_SKIP_N300=1` leaves it out). Per run: wall seconds, AO
 //! rounds, Clarabel's own solve time against the rest (assembly, exact
 //! evaluation, extraction), the objective and its gap to the lower bound.
+//! The last run's plan is written to target/bench-plans/NAME-proposed.json.
 
 use std::path::Path;
 use std::time::Instant;
@@ -27,7 +28,8 @@ fn run(name: &str, repeats: usize) -> bool {
     let mut walls = Vec::with_capacity(repeats);
     for rep in 0..repeats {
         let t = Instant::now();
-        let res = plan_proposed(&sc, &|_: &str| {});
+        // Progress on stderr (the n300 solve takes minutes).
+        let res = plan_proposed(&sc, &|m: &str| eprintln!("{name}: {m}"));
         let wall = t.elapsed().as_secs_f64();
         match res {
             Ok(plan) => {
@@ -46,6 +48,16 @@ fn run(name: &str, repeats: usize) -> bool {
                     100.0 * plan.gap_to_bound.unwrap_or(f64::NAN)
                 );
                 walls.push(wall);
+                // The last run's plan, for `isac-planner evaluate`.
+                let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("target/bench-plans");
+                let file = dir.join(format!("{name}-proposed.json"));
+                match std::fs::create_dir_all(&dir)
+                    .map_err(|e| e.to_string())
+                    .and_then(|_| plan.write(&file).map_err(|e| e.to_string()))
+                {
+                    Ok(()) => println!("{name}: plan written to {}", file.display()),
+                    Err(e) => println!("{name}: could not write the plan: {e}"),
+                }
             }
             Err(e) => {
                 println!("{name}: run {} FAILED after {wall:.2} s: {e}", rep + 1);
