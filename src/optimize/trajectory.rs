@@ -19,12 +19,18 @@
 //! - Because the expansion is not a bound, q moves inside a trust region
 //!   (shrunk on rejection) and a step is accepted only if the exact evaluator
 //!   says the new plan is feasible and its true objective is not larger.
+//! - Baseline 1 (Section IV, erratum 10) runs P4 on a fixed polyline
+//!   ([`P4Options::path`]): each moving waypoint stays on the segment it lies
+//!   on ([`path_segment_block`]), re-assigned after every step, so only the
+//!   speed profile along the path's arc length is free (same C9, C10 and
+//!   propulsion surrogate).
 
 use std::time::Instant;
 
 use crate::error::Result;
 use crate::evaluate::{finish_plan, Decision};
 use crate::model::channel::{rate, sinr, user_channel};
+use crate::model::horizontal_distance;
 use crate::model::power::induced_factor;
 use crate::model::CVec;
 use crate::optimize::conic::{
@@ -44,6 +50,9 @@ pub struct P4Options {
     /// Stop when an accepted step gains less than this, relative.
     pub rel_tol: f64,
     pub settings: SolveSettings,
+    /// A fixed polyline (vertices in flight order, start to end) that every
+    /// waypoint must stay on (baseline 1); None = free trajectory (Algorithm 1).
+    pub path: Option<Vec<[f64; 2]>>,
 }
 
 impl Default for P4Options {
@@ -54,6 +63,7 @@ impl Default for P4Options {
             max_steps: 20,
             rel_tol: 1e-4,
             settings: SolveSettings::default(),
+            path: None,
         }
     }
 }
@@ -95,6 +105,9 @@ pub struct P4Vars {
     pub s: Vec<usize>,
     /// c ≥ ‖v‖³ per slot.
     pub c: Vec<usize>,
+    /// The path segment (a, b) that q[i] is held on, per slot (None: free,
+    /// fixed or hovering).
+    pub segments: Vec<Option<([f64; 2], [f64; 2])>>,
 }
 
 fn var2(i: [usize; 2], c: f64) -> [Affine; 2] {
@@ -146,6 +159,64 @@ pub fn accel_block(prev: Option<[usize; 2]>, v: [usize; 2], dv_max: f64) -> Bloc
         })
         .collect();
     soc_block(Affine::constant(dv_max), rows)
+}
+
+/// The waypoint q on the segment a → b of a fixed path: q = a + t(b − a),
+/// 0 ≤ t ≤ 1, as n̂·(q − a) = 0 (zero cone) and 0 ≤ d̂·(q − a) ≤ |b − a|
+/// (two nonnegative rows), d̂ = (b − a)/|b − a| and n̂ = (−d̂_y, d̂_x). A
+/// degenerate segment (a = b) takes d̂ = (1, 0) and so pins q = a.
+pub fn path_segment_block(q: [usize; 2], a: [f64; 2], b: [f64; 2]) -> [Block; 2] {
+    let len = horizontal_distance(a, b);
+    let d = if len <= 1e-12 {
+        [1.0, 0.0]
+    } else {
+        [(b[0] - a[0]) / len, (b[1] - a[1]) / len]
+    };
+    let nrm = [-d[1], d[0]];
+    // u·(q − a) = u·q − u·a.
+    let along = |u: [f64; 2]| {
+        Affine::var(q[0], u[0])
+            .plus_var(q[1], u[1])
+            .plus_const(-(u[0] * a[0] + u[1] * a[1]))
+    };
+    [
+        zero_block(vec![along(nrm)]),
+        nonneg_block(vec![along(d), along(d).scale(-1.0).plus_const(len)]),
+    ]
+}
+
+/// The segment index s (from `path[s]` to `path[s + 1]`) that the waypoint q
+/// lies on: the nearest segment; where several are as near (within 1e-6 m),
+/// one that q is not at the far end of (at a vertex: the segment leaving it,
+/// the direction of travel), the first at or after `from` (the previous
+/// waypoint's) if any. `path` has at least two vertices.
+pub fn segment_of(path: &[[f64; 2]], q: [f64; 2], from: usize) -> usize {
+    let segs = path.len().saturating_sub(1).max(1);
+    let seg = |s: usize| (path[s], path[(s + 1).min(path.len() - 1)]);
+    let dist = |s: usize| {
+        let (a, b) = seg(s);
+        horizontal_distance(q, project_on_segment(q, a, b))
+    };
+    let best = (0..segs).map(dist).fold(f64::INFINITY, f64::min);
+    let near: Vec<usize> = (0..segs).filter(|&s| dist(s) <= best + 1e-6).collect();
+    let leaving: Vec<usize> = near
+        .iter()
+        .copied()
+        .filter(|&s| s + 1 == segs || horizontal_distance(q, seg(s).1) > 1e-6)
+        .collect();
+    let pool = if leaving.is_empty() { &near } else { &leaving };
+    pool.iter().copied().find(|&s| s >= from).unwrap_or(pool[0])
+}
+
+/// The point of the segment a → b nearest to q.
+pub fn project_on_segment(q: [f64; 2], a: [f64; 2], b: [f64; 2]) -> [f64; 2] {
+    let ab = [b[0] - a[0], b[1] - a[1]];
+    let l2 = ab[0] * ab[0] + ab[1] * ab[1];
+    if l2 <= 1e-24 {
+        return a;
+    }
+    let t = (((q[0] - a[0]) * ab[0] + (q[1] - a[1]) * ab[1]) / l2).clamp(0.0, 1.0);
+    [a[0] + t * ab[0], a[1] + t * ab[1]]
 }
 
 /// c ≥ ‖v‖³: s ≥ ‖v‖ (SOC) and c^(1/3)·1^(2/3) ≥ s (power cone).
@@ -255,8 +326,15 @@ pub fn rate_gradient(
     g
 }
 
-/// Builds P4 around the decision `d` with trust radius ρ.
-pub fn build_p4(sc: &Scenario, d: &Decision, rho: f64) -> (ConicProblem, P4Vars) {
+/// Builds P4 around the decision `d` with trust radius ρ; with a `path`,
+/// every moving waypoint is held on the path segment it lies on in `d`
+/// ([`segment_of`], [`path_segment_block`]).
+pub fn build_p4(
+    sc: &Scenario,
+    d: &Decision,
+    rho: f64,
+    path: Option<&[[f64; 2]]>,
+) -> (ConicProblem, P4Vars) {
     let n = d.positions.len();
     let dt = sc.dt();
     let rotor = &sc.uav.rotor;
@@ -275,7 +353,9 @@ pub fn build_p4(sc: &Scenario, d: &Decision, rho: f64) -> (ConicProblem, P4Vars)
         t: Vec::with_capacity(n),
         s: Vec::with_capacity(n),
         c: Vec::with_capacity(n),
+        segments: vec![None; n],
     };
+    let mut seg_from = 0;
     for _ in 0..=n {
         let i = p.add_vars(2);
         vars.q.push([i, i + 1]);
@@ -302,6 +382,16 @@ pub fn build_p4(sc: &Scenario, d: &Decision, rho: f64) -> (ConicProblem, P4Vars)
             p.push(fix_point_block(vars.q[i], d.positions[i]));
         } else if i > 0 {
             p.push(trust_block(vars.q[i], d.positions[i], rho));
+        }
+        if let Some(path) = path.filter(|p| p.len() >= 2) {
+            seg_from = segment_of(path, d.positions[i], seg_from);
+            if i > 0 && d.sensing[i].is_none() {
+                let (a, b) = (path[seg_from], path[seg_from + 1]);
+                vars.segments[i] = Some((a, b));
+                for blk in path_segment_block(vars.q[i], a, b) {
+                    p.push(blk);
+                }
+            }
         }
         let prev = if i > 0 { Some(vars.v[i - 1]) } else { None };
         if i > 0 || sc.mission.start_at_rest {
@@ -346,8 +436,11 @@ pub fn build_p4(sc: &Scenario, d: &Decision, rho: f64) -> (ConicProblem, P4Vars)
     (p, vars)
 }
 
-/// The decision of a P4 solution (beams and schedule as in `d`).
-pub fn decision_of(d: &Decision, vars: &P4Vars, x: &[f64]) -> Decision {
+/// The decision of a P4 solution (beams and schedule as in `d`). Waypoints
+/// held on a path segment are projected onto it (removing the solver's
+/// tolerance) and the velocities of moving slots re-derived from the
+/// positions, so C8 holds exactly and the waypoints lie on the path.
+pub fn decision_of(sc: &Scenario, d: &Decision, vars: &P4Vars, x: &[f64]) -> Decision {
     let n = d.positions.len();
     let mut out = d.clone();
     for i in 0..n {
@@ -357,6 +450,24 @@ pub fn decision_of(d: &Decision, vars: &P4Vars, x: &[f64]) -> Decision {
             // Exactly at rest where P4 holds v = 0 (solver tolerance aside).
             out.velocities[i] = [0.0, 0.0];
             out.positions[i] = d.positions[i];
+        }
+    }
+    if vars.segments.iter().any(Option::is_some) {
+        out.positions[0] = sc.mission.start;
+        for (q, seg) in out.positions.iter_mut().zip(&vars.segments) {
+            if let Some((a, b)) = seg {
+                *q = project_on_segment(*q, *a, *b);
+            }
+        }
+        let dt = sc.dt();
+        for i in 0..n {
+            if d.sensing[i].is_none() {
+                let next = out.positions.get(i + 1).copied().unwrap_or(sc.mission.end);
+                out.velocities[i] = [
+                    (next[0] - out.positions[i][0]) / dt,
+                    (next[1] - out.positions[i][1]) / dt,
+                ];
+            }
         }
     }
     out
@@ -373,13 +484,13 @@ pub fn solve_p4(sc: &Scenario, d: &Decision, obj: f64, opts: &P4Options) -> Resu
             break;
         }
         let t0 = Instant::now();
-        let (prob, vars) = build_p4(sc, &cur, rho);
+        let (prob, vars) = build_p4(sc, &cur, rho, opts.path.as_deref());
         let sol = prob.solve("P4", &opts.settings);
         let solver_seconds = sol.as_ref().map_or(0.0, |s| s.seconds + s.failed_seconds);
         let (cand_obj, note) = match sol {
             Err(e) => (None, format!("{e}")),
             Ok(sol) => {
-                let cand = decision_of(&cur, &vars, &sol.x);
+                let cand = decision_of(sc, &cur, &vars, &sol.x);
                 match finish_plan(sc, "p4", &cand) {
                     Err(e) => (None, format!("evaluation failed: {e}")),
                     Ok((plan, ev)) if !ev.feasible() => (
@@ -431,4 +542,66 @@ pub fn solve_p4(sc: &Scenario, d: &Decision, obj: f64, opts: &P4Options) -> Resu
         objective_w: cur_obj,
         steps,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clarabel::solver::SupportedConeT;
+
+    #[test]
+    fn path_segment_block_rows() {
+        // a = (1, 1), b = (4, 5): |b − a| = 5, d̂ = (0.6, 0.8), n̂ = (−0.8, 0.6).
+        // Rows at q: [n̂·(q − a)], [d̂·(q − a), 5 − d̂·(q − a)].
+        // q = (2.5, 3), the midpoint: q − a = (1.5, 2) → [0], [2.5, 2.5].
+        // q = (5, 1): q − a = (4, 0) → [−3.2], [2.4, 2.6] (off the line).
+        // q = (7, 9): q − a = (6, 8) → [0], [10, −5] (on the line, past b).
+        let [eq, ineq] = path_segment_block([0, 1], [1.0, 1.0], [4.0, 5.0]);
+        assert!(matches!(eq.cone, SupportedConeT::ZeroConeT(1)));
+        assert!(matches!(ineq.cone, SupportedConeT::NonnegativeConeT(2)));
+        let rows = |x: [f64; 2]| {
+            (
+                eq.slacks[0].eval(&x),
+                ineq.slacks[0].eval(&x),
+                ineq.slacks[1].eval(&x),
+            )
+        };
+        for (x, want) in [
+            ([2.5, 3.0], (0.0, 2.5, 2.5)),
+            ([5.0, 1.0], (-3.2, 2.4, 2.6)),
+            ([7.0, 9.0], (0.0, 10.0, -5.0)),
+        ] {
+            let got = rows(x);
+            assert!(
+                (got.0 - want.0).abs() < 1e-12
+                    && (got.1 - want.1).abs() < 1e-12
+                    && (got.2 - want.2).abs() < 1e-12,
+                "{x:?}: {got:?} != {want:?}"
+            );
+        }
+    }
+
+    #[test]
+    fn segment_of_prefers_the_leaving_segment_at_a_vertex() {
+        // Path (0,0) → (10,0) → (10,10): (5,0) is on segment 0, (10,3) on
+        // segment 1, (5,0.5) nearest segment 0 (0.5 m off); the vertex (10,0)
+        // is the end of 0 and the start of 1 → 1 (direction of travel); the
+        // path's end (10,10) → the last segment, 1.
+        let path = [[0.0, 0.0], [10.0, 0.0], [10.0, 10.0]];
+        assert_eq!(segment_of(&path, [5.0, 0.0], 0), 0);
+        assert_eq!(segment_of(&path, [10.0, 3.0], 0), 1);
+        assert_eq!(segment_of(&path, [5.0, 0.5], 0), 0);
+        assert_eq!(segment_of(&path, [10.0, 0.0], 0), 1);
+        assert_eq!(segment_of(&path, [10.0, 10.0], 0), 1);
+        // Out and back along the x axis: (5,0) lies on both segments; the
+        // first at or after the previous waypoint's segment is taken.
+        let back = [[0.0, 0.0], [10.0, 0.0], [0.0, 0.0]];
+        assert_eq!(segment_of(&back, [5.0, 0.0], 0), 0);
+        assert_eq!(segment_of(&back, [5.0, 0.0], 1), 1);
+        // (3, 4) projects to (3, 0) on a → b = (0,0) → (10,0).
+        assert_eq!(
+            project_on_segment([3.0, 4.0], [0.0, 0.0], [10.0, 0.0]),
+            [3.0, 0.0]
+        );
+    }
 }
