@@ -7,6 +7,7 @@ use std::time::Instant;
 
 use crate::error::{Error, Result};
 use crate::evaluate::{finish_plan, Decision, Evaluation};
+use crate::model::horizontal_distance;
 use crate::model::power::min_power_speed;
 use crate::model::power::propulsion_power;
 use crate::optimize::arcs::lengthen;
@@ -15,7 +16,7 @@ use crate::optimize::heuristic::{
     decision_of_trajectory, heuristic_decision, heuristic_trajectory, heuristic_trajectory_with,
     shortest_order, Choice, Trajectory, Via,
 };
-use crate::optimize::trajectory::{solve_p4, P4Options};
+use crate::optimize::trajectory::{project_on_segment, solve_p4, P4Options};
 use crate::optimize::zero_forcing::zf_beams;
 use crate::plan::{Iteration, Plan, SolveReport};
 use crate::scenario::Scenario;
@@ -133,8 +134,9 @@ pub fn plan_heuristic(sc: &Scenario, progress: Progress) -> Result<Plan> {
 /// room to move the trajectory (see [`alternating_optimisation`]).
 pub const RATE_ROOM: f64 = 0.1;
 
-/// One alternating-optimisation run from an initial decision (Algorithm 1):
-/// P2 on the trajectory, then rounds of P4 (trust-region SCA) and P2 until
+/// One alternating-optimisation run from an initial decision (Algorithm 1,
+/// and baseline 1 with `p4.path` set): P2 on the trajectory, then rounds of
+/// P4 (trust-region SCA with the options `p4`) and P2 until
 /// the objective improves by less than `solver.tolerance` relative or
 /// `solver.max_iterations` rounds. Every recorded objective is the exact
 /// evaluator's, of a feasible plan, and the sequence is non-increasing: a
@@ -143,6 +145,7 @@ pub fn alternating_optimisation(
     sc: &Scenario,
     init: &Decision,
     label: &str,
+    p4: &P4Options,
     progress: Progress,
 ) -> Result<(Decision, Vec<Iteration>, SolveReport)> {
     let t0 = Instant::now();
@@ -245,7 +248,7 @@ pub fn alternating_optimisation(
             ev.feasible().then_some((r.decision, plan.average_power_w))
         });
         let (start, start_obj) = roomy.unwrap_or_else(|| (best.clone(), best_obj));
-        let r4 = solve_p4(sc, &start, start_obj, &P4Options::default())?;
+        let r4 = solve_p4(sc, &start, start_obj, p4)?;
         add_solver_seconds(&mut report, r4.steps.iter().map(|s| s.solver_seconds).sum());
         let accepted = r4.steps.iter().filter(|s| s.accepted).count();
         let better = r4.objective_w < best_obj;
@@ -425,7 +428,7 @@ pub fn plan_proposed(sc: &Scenario, progress: Progress) -> Result<Plan> {
     // Best initial point first; if Algorithm 1 fails from it (a P2 that no
     // solver setting brings to Solved), the next one, and say so.
     for (init, _, note) in initial_candidates(sc, progress)? {
-        match alternating_optimisation(sc, &init, "proposed", progress) {
+        match alternating_optimisation(sc, &init, "proposed", &P4Options::default(), progress) {
             Ok((d, iterations, mut report)) => {
                 let (mut plan, _) = finish_checked(sc, "proposed", &d)?;
                 report.notes.insert(
@@ -453,61 +456,118 @@ pub fn plan_proposed(sc: &Scenario, progress: Progress) -> Result<Plan> {
     Err(first_err.unwrap_or_else(|| Error::Internal("no initial point".into())))
 }
 
+/// Baseline 1's fixed path (Section IV, erratum 10): start, every target and
+/// every user in the order of the shortest path (the order in which
+/// `heuristic_trajectory(sc, Via::UsersAndTargets)` visits them), end;
+/// a point repeating its predecessor is dropped.
+pub fn baseline1_path(sc: &Scenario) -> Vec<[f64; 2]> {
+    let points: Vec<[f64; 2]> = sc
+        .targets
+        .iter()
+        .map(|t| t.position)
+        .chain(sc.users.iter().map(|u| u.position))
+        .collect();
+    let order = shortest_order(sc.mission.start, sc.mission.end, &points);
+    let mut path = vec![sc.mission.start];
+    for p in order
+        .iter()
+        .map(|&i| points[i])
+        .chain(std::iter::once(sc.mission.end))
+    {
+        if path
+            .last()
+            .is_none_or(|l| horizontal_distance(*l, p) > 1e-9)
+        {
+            path.push(p);
+        }
+    }
+    if path.len() == 1 {
+        // Start = end and nothing in between: a one-point path.
+        path.push(sc.mission.end);
+    }
+    path
+}
+
+/// Distance (m) from q to the polyline `path` (at least two vertices).
+pub fn distance_to_path(path: &[[f64; 2]], q: [f64; 2]) -> f64 {
+    path.windows(2)
+        .map(|w| horizontal_distance(q, project_on_segment(q, w[0], w[1])))
+        .fold(f64::INFINITY, f64::min)
+}
+
 /// Baseline 1 (Section IV, erratum 10): the minimum-distance path through
-/// every user and every target, kept fixed as a polyline, flown with the
-/// heuristic's speed profile (trapezoids cut to each leg's length, the same
-/// speed on both sides of a user corner), with P2's beamformers and schedule.
+/// every user and every target, kept fixed as a polyline; Algorithm 1's
+/// alternation of P2 (beamformers, sensing schedule) and P4 restricted to
+/// that polyline (each waypoint on its segment: the speed profile along the
+/// path's arc length is the free variable, with the same C9, C10 and
+/// propulsion model), from the heuristic's trapezoid speed profile.
 pub fn plan_baseline1(sc: &Scenario, progress: Progress) -> Result<Plan> {
     let t0 = Instant::now();
     let d = heuristic_decision(sc, Via::UsersAndTargets)?;
-    let (mrt, _) = finish_checked(sc, "baseline1", &d)?;
-    let mrt_w = mrt.average_power_w;
+    let path = baseline1_path(sc);
+    if let Some(i) = d
+        .positions
+        .iter()
+        .position(|&q| distance_to_path(&path, q) > 1e-6)
+    {
+        return Err(Error::Internal(format!(
+            "baseline1: the heuristic's waypoint {i} is off its own path"
+        )));
+    }
     progress(&format!(
-        "baseline1: path via users and targets, maximum-ratio beams {mrt_w:.4} W"
+        "baseline1: fixed path via users and targets ({} vertices)",
+        path.len()
     ));
-    let (mut plan, mut report) = match solve_p2(sc, &d, &P2Options::default()) {
-        Ok(p2) => (
-            finish_checked(sc, "baseline1", &p2.decision)?.0,
-            p2_report(&p2),
-        ),
+    let p4 = P4Options {
+        path: Some(path),
+        ..P4Options::default()
+    };
+    let head = "baseline 1: minimum-distance polyline through every user and target (fixed); P2 (beamformers, sensing schedule) alternated with P4 restricted to the polyline (speed profile along its arc length), from the heuristic's trapezoid speed profile";
+    let (d, iterations, mut report) = match alternating_optimisation(
+        sc,
+        &d,
+        "baseline1",
+        &p4,
+        progress,
+    ) {
+        Ok(r) => r,
         Err(Error::Solver(msg)) => {
-            // Reported, not hidden: the plan keeps the maximum-ratio beams.
-            progress(&format!("baseline1: {msg}; keeping maximum-ratio beams"));
-            let note =
-                format!("P2 failed ({msg}); the beams are the heuristic's maximum-ratio beams");
-            (
-                mrt.clone(),
-                SolveReport {
-                    solver_statuses: vec![msg],
-                    notes: vec![note],
-                    ..SolveReport::default()
+            // Reported, not hidden: the maximum-ratio beams stay and only
+            // the speed profile is optimised.
+            progress(&format!(
+                "baseline1: {msg}; keeping maximum-ratio beams, P4 on the path"
+            ));
+            let (mrt, _) = finish_checked(sc, "baseline1", &d)?;
+            let r4 = solve_p4(sc, &d, mrt.average_power_w, &p4)?;
+            let iterations = vec![
+                Iteration {
+                    objective_w: mrt.average_power_w,
+                    seconds: 0.0,
+                    step: Some("fixed path, maximum-ratio beams".into()),
+                    accepted: Some(true),
                 },
-            )
+                Iteration {
+                    objective_w: r4.objective_w,
+                    seconds: t0.elapsed().as_secs_f64(),
+                    step: Some("P4 on the path".into()),
+                    accepted: Some(true),
+                },
+            ];
+            let report = SolveReport {
+                    solver_statuses: vec![msg.clone()],
+                    notes: vec![format!(
+                        "P2 failed ({msg}); the beams are the heuristic's maximum-ratio beams, the speed profile P4's on the path"
+                    )],
+                    ..SolveReport::default()
+                };
+            (r4.decision, iterations, report)
         }
         Err(e) => return Err(e),
     };
-    report.notes.insert(0, "baseline 1: minimum-distance polyline through every user and target (fixed), heuristic speed profile, P2 beamformers and sensing schedule".into());
-    if plan.average_power_w > mrt.average_power_w {
-        plan = mrt;
-        report
-            .notes
-            .push("P2's beams were not better than maximum-ratio beams; kept those".into());
-    }
-    progress(&format!("baseline1: P2 {:.4} W", plan.average_power_w));
-    plan.iterations = vec![
-        Iteration {
-            objective_w: mrt_w,
-            seconds: 0.0,
-            step: Some("fixed path, maximum-ratio beams".into()),
-            accepted: Some(true),
-        },
-        Iteration {
-            objective_w: plan.average_power_w,
-            seconds: t0.elapsed().as_secs_f64(),
-            step: Some("P2".into()),
-            accepted: Some(true),
-        },
-    ];
+    let (mut plan, _) = finish_checked(sc, "baseline1", &d)?;
+    report.notes.insert(0, head.into());
+    progress(&format!("baseline1: {:.4} W", plan.average_power_w));
+    plan.iterations = iterations;
     plan.report = Some(report);
     plan.solve_seconds = t0.elapsed().as_secs_f64();
     Ok(plan)
@@ -698,7 +758,7 @@ pub fn plan_best(sc: &Scenario, progress: Progress) -> Result<Plan> {
             let straight = decision_of_trajectory(sc, chosen_traj.clone())?;
             let (init, note) = better_of_straight_and_arcs(sc, straight, &choice, progress)?;
             let (d, iterations, mut report) =
-                alternating_optimisation(sc, &init, "best", progress)?;
+                alternating_optimisation(sc, &init, "best", &P4Options::default(), progress)?;
             let (mut p, _) = finish_checked(sc, "best", &d)?;
             report.notes.insert(0, format!("outer search: order {:?}, extra hover slots {:?}, slot moves between legs {:?}", choice.order, choice.extra_hover, choice.moves));
             report.notes.insert(1, note);

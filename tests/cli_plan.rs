@@ -431,3 +431,72 @@ fn scenario_without_targets_plans_a_straight_flight() {
     ]);
     assert_eq!(r.code, 0, "{}\n{}", r.stdout, r.stderr);
 }
+
+/// Distance from q to the segment a → b.
+fn to_segment(q: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {
+    let ab = [b[0] - a[0], b[1] - a[1]];
+    let t = (((q[0] - a[0]) * ab[0] + (q[1] - a[1]) * ab[1]) / (ab[0] * ab[0] + ab[1] * ab[1]))
+        .clamp(0.0, 1.0);
+    (q[0] - a[0] - t * ab[0]).hypot(q[1] - a[1] - t * ab[1])
+}
+
+#[test]
+fn baseline1_optimises_the_speed_along_its_fixed_path() {
+    // paper-fig3's baseline-1 path, the shortest start → users and targets →
+    // end: start (50,250) → u1 (150,220) → t1 (150,150) → t2 (350,150) →
+    // u2 (350,220) → end (450,250), 104.40 + 70 + 200 + 70 + 104.40 = 548.8 m
+    // (through t1 first: 141.42 + 70 + 200 + 70 + 141.42 = 622.8 m).
+    let path = [
+        [50.0, 250.0],
+        [150.0, 220.0],
+        [150.0, 150.0],
+        [350.0, 150.0],
+        [350.0, 220.0],
+        [450.0, 250.0],
+    ];
+    let dir = tempfile::tempdir().unwrap();
+    let r = run([
+        std::ffi::OsStr::new("-q"),
+        "plan".as_ref(),
+        fig3_path().as_os_str(),
+        "--out".as_ref(),
+        dir.path().as_os_str(),
+        "--scheme".as_ref(),
+        "baseline1".as_ref(),
+    ]);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    let plan_path = dir.path().join("plan.json");
+    let plan = Plan::from_path(&plan_path).unwrap();
+    assert_eq!(plan.scheme, "baseline1");
+    assert!(plan.feasible, "{:?}", plan.violations);
+    let r = run([
+        std::ffi::OsStr::new("evaluate"),
+        plan_path.as_os_str(),
+        fig3_path().as_os_str(),
+    ]);
+    assert_eq!(r.code, 0, "{}\n{}", r.stdout, r.stderr);
+    // Every waypoint q[0..N] on the polyline.
+    for q in plan.slots.iter().map(|s| s.position).chain([plan.end]) {
+        let d = path
+            .windows(2)
+            .map(|w| to_segment(q, w[0], w[1]))
+            .fold(f64::INFINITY, f64::min);
+        assert!(d <= 1e-6, "waypoint {q:?} is {d:.3e} m off the path");
+    }
+    // iterations: the heuristic's trapezoid profile with maximum-ratio
+    // beams, then P2 on it (what baseline 1 was before its speed profile was
+    // optimised), then P4 on the path and P2 rounds: non-increasing, ending
+    // at the plan's objective.
+    let objs: Vec<f64> = plan.iterations.iter().map(|i| i.objective_w).collect();
+    assert!(objs.len() >= 3, "{objs:?}");
+    assert!(objs.windows(2).all(|w| w[1] <= w[0]), "{objs:?}");
+    assert_eq!(objs.last().copied(), Some(plan.average_power_w));
+    // The speed profile moved: measured 133.193 W with the trapezoids,
+    // 131.567 W optimised; at least 1 W lower.
+    assert!(
+        plan.average_power_w < objs[1] - 1.0,
+        "{} W vs the trapezoid profile's {} W",
+        plan.average_power_w,
+        objs[1]
+    );
+}
