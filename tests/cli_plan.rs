@@ -475,13 +475,34 @@ fn baseline1_optimises_the_speed_along_its_fixed_path() {
         fig3_path().as_os_str(),
     ]);
     assert_eq!(r.code, 0, "{}\n{}", r.stdout, r.stderr);
-    // Every waypoint q[0..N] on the polyline.
-    for q in plan.slots.iter().map(|s| s.position).chain([plan.end]) {
-        let d = path
-            .windows(2)
+    // Every waypoint q[0..N] on the polyline, and so is every straight
+    // flight between consecutive waypoints (checked at its quarter points):
+    // the corners are not cut.
+    let on_path = |q: [f64; 2]| {
+        path.windows(2)
             .map(|w| to_segment(q, w[0], w[1]))
-            .fold(f64::INFINITY, f64::min);
-        assert!(d <= 1e-6, "waypoint {q:?} is {d:.3e} m off the path");
+            .fold(f64::INFINITY, f64::min)
+    };
+    let waypoints: Vec<[f64; 2]> = plan
+        .slots
+        .iter()
+        .map(|s| s.position)
+        .chain([plan.end])
+        .collect();
+    for w in waypoints.windows(2) {
+        for f in [0.0, 0.25, 0.5, 0.75] {
+            let q = [
+                w[0][0] + f * (w[1][0] - w[0][0]),
+                w[0][1] + f * (w[1][1] - w[0][1]),
+            ];
+            let d = on_path(q);
+            assert!(
+                d <= 1e-6,
+                "{q:?} (between waypoints {:?} and {:?}) is {d:.3e} m off the path",
+                w[0],
+                w[1]
+            );
+        }
     }
     // iterations: the heuristic's trapezoid profile with maximum-ratio
     // beams, then P2 on it (what baseline 1 was before its speed profile was
@@ -491,10 +512,10 @@ fn baseline1_optimises_the_speed_along_its_fixed_path() {
     assert!(objs.len() >= 3, "{objs:?}");
     assert!(objs.windows(2).all(|w| w[1] <= w[0]), "{objs:?}");
     assert_eq!(objs.last().copied(), Some(plan.average_power_w));
-    // The speed profile moved: measured 133.193 W with the trapezoids,
-    // 131.567 W optimised; at least 1 W lower.
+    // The speed profile moved and did not cost anything: measured 133.193 W
+    // with the trapezoids, 133.16 W optimised along the fixed path.
     assert!(
-        plan.average_power_w < objs[1] - 1.0,
+        plan.average_power_w < objs[1] - 1e-3,
         "{} W vs the trapezoid profile's {} W",
         plan.average_power_w,
         objs[1]

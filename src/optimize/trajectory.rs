@@ -161,6 +161,10 @@ pub fn accel_block(prev: Option<[usize; 2]>, v: [usize; 2], dv_max: f64) -> Bloc
     soc_block(Affine::constant(dv_max), rows)
 }
 
+/// A waypoint this close (m) to an interior vertex of a fixed path is on
+/// that corner, and P4 keeps it there (see [`build_p4`]).
+pub const CORNER_M: f64 = 1e-6;
+
 /// The waypoint q on the segment a → b of a fixed path: q = a + t(b − a),
 /// 0 ≤ t ≤ 1, as n̂·(q − a) = 0 (zero cone) and 0 ≤ d̂·(q − a) ≤ |b − a|
 /// (two nonnegative rows), d̂ = (b − a)/|b − a| and n̂ = (−d̂_y, d̂_x). A
@@ -386,10 +390,21 @@ pub fn build_p4(
         if let Some(path) = path.filter(|p| p.len() >= 2) {
             seg_from = segment_of(path, d.positions[i], seg_from);
             if i > 0 && d.sensing[i].is_none() {
-                let (a, b) = (path[seg_from], path[seg_from + 1]);
-                vars.segments[i] = Some((a, b));
-                for blk in path_segment_block(vars.q[i], a, b) {
-                    p.push(blk);
+                let corner = path[1..path.len() - 1]
+                    .iter()
+                    .find(|c| horizontal_distance(**c, d.positions[i]) <= CORNER_M);
+                if let Some(&c) = corner {
+                    // A waypoint on a corner of the fixed path stays there:
+                    // the straight flight between waypoints then never cuts
+                    // the corner, so the flown path is the polyline itself.
+                    vars.segments[i] = Some((c, c));
+                    p.push(fix_point_block(vars.q[i], c));
+                } else {
+                    let (a, b) = (path[seg_from], path[seg_from + 1]);
+                    vars.segments[i] = Some((a, b));
+                    for blk in path_segment_block(vars.q[i], a, b) {
+                        p.push(blk);
+                    }
                 }
             }
         }
