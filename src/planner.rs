@@ -327,17 +327,22 @@ pub fn alternating_optimisation(
 /// up to `cruise` (optimize::arcs), with maximum-ratio beams; each arc bulges
 /// towards the user nearest to its chord's midpoint (keeps the rates up).
 pub fn arc_decision(sc: &Scenario, via: Via, cruise: f64) -> Result<Decision> {
+    decision_of_trajectory(sc, arc_trajectory(sc, via, cruise)?)
+}
+
+/// The heuristic's legs lengthened into arcs flown near `cruise` (the
+/// trajectory of [`arc_decision`], without its beams).
+pub fn arc_trajectory(sc: &Scenario, via: Via, cruise: f64) -> Result<Trajectory> {
     let traj = heuristic_trajectory(sc, via)?;
     let side = nearest_user_side(sc);
-    let long = lengthen(
+    Ok(lengthen(
         &traj,
         cruise,
         sc.uav.a_max_mps2,
         sc.dt(),
         sc.mission.end,
         &side,
-    );
-    decision_of_trajectory(sc, long)
+    ))
 }
 
 /// The side of each arc: towards the user nearest to its chord's midpoint
@@ -581,10 +586,18 @@ pub fn plan_baseline1(sc: &Scenario, progress: Progress) -> Result<Plan> {
 /// from and to rest stay).
 pub fn plan_baseline2(sc: &Scenario, progress: Progress) -> Result<Plan> {
     let t0 = Instant::now();
-    let mut d = arc_decision(sc, Via::Targets, sc.uav.v_max_mps)?;
-    let (beams, sb) = zf_beams(sc, &d.positions, &d.sensing)?;
-    d.beams = beams;
-    d.sensing_beams = sb;
+    // The arcs' trajectory with zero-forcing beams only (the heuristic's
+    // maximum-ratio beams are not needed, and may not reach the rates at
+    // v_max where zero-forcing does: scale-n300).
+    let traj = arc_trajectory(sc, Via::Targets, sc.uav.v_max_mps)?;
+    let (beams, sb) = zf_beams(sc, &traj.positions, &traj.sensing)?;
+    let d = Decision {
+        positions: traj.positions,
+        velocities: traj.velocities,
+        sensing: traj.sensing,
+        beams,
+        sensing_beams: sb,
+    };
     let (mut plan, _) = finish_checked(sc, "baseline2", &d)?;
     progress(&format!(
         "baseline2: arcs at v_max, zero-forcing beams {:.4} W",

@@ -1013,11 +1013,14 @@ pub fn solve_p2_with(
                 &slot_start,
             )
             .map(|r| {
-                tracing::debug!(
-                    round = round + 1,
-                    iterations = r.iterations,
-                    rel_gap = r.rel_gap,
-                    "P2 round by slot decomposition"
+                // Progress (info: shown by default): a decomposed round of a
+                // long mission takes tens of seconds.
+                tracing::info!(
+                    "P2 SCA round {} by slot decomposition: {} master/pricing iterations, gap {}, {:.1} s",
+                    round + 1,
+                    r.iterations,
+                    r.rel_gap.map_or("unknown".into(), |g| format!("{g:.1e}")),
+                    tr.elapsed().as_secs_f64()
                 );
                 notes.extend(r.notes.iter().map(|m| format!("{what}: {m}")));
                 slot_start.lambda = Some(r.lambda.clone());

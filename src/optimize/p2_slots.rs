@@ -29,6 +29,8 @@
 //! ([`Layout`]), so the SCA update, the rank-one extraction and every report
 //! are the same as for the joint solve.
 
+use std::time::Instant;
+
 use rayon::prelude::*;
 
 use crate::error::{Error, Result};
@@ -98,7 +100,10 @@ pub struct SlotRound {
     pub iterations: usize,
     /// Clarabel iterations over all master and pricing solves.
     pub solver_iterations: u32,
-    /// Clarabel's solve time, summed over solves (s).
+    /// Wall time spent in Clarabel (s): the master solves, plus each
+    /// parallel pricing batch's wall time, capped by its summed solve times
+    /// (the batch is Clarabel but for ~1 % assembly; summing the threads'
+    /// times would count the parallel pricing twice on two cores).
     pub solver_seconds: f64,
     /// (upper − lower)/|upper| at the end (None if a pricing solve failed
     /// in the last iteration, so no lower bound is known).
@@ -355,18 +360,24 @@ pub fn solve_round_by_slots(
             )]
         })
         .collect();
-    let price_all = |lambda: &[f64]| -> Vec<Result<(Column, u32, f64)>> {
-        comm.par_iter()
+    let price_all = |lambda: &[f64]| -> (Vec<Result<(Column, u32, f64)>>, f64) {
+        let t = Instant::now();
+        let res: Vec<_> = comm
+            .par_iter()
             .map(|&slot| price_slot(sc, geo, point, &fr, slot, lambda, settings))
-            .collect()
+            .collect();
+        let summed: f64 = res.iter().flatten().map(|r| r.2).sum();
+        let wall = t.elapsed().as_secs_f64().min(summed);
+        (res, wall)
     };
     // Columns at the previous round's prices.
     if let Some(lambda) = &start.lambda {
-        for (cols, res) in columns.iter_mut().zip(price_all(lambda)) {
+        let (priced, wall) = price_all(lambda);
+        solver_seconds += wall;
+        for (cols, res) in columns.iter_mut().zip(priced) {
             match res {
-                Ok((c, it, s)) => {
+                Ok((c, it, _)) => {
                     solver_iterations += it;
-                    solver_seconds += s;
                     cols.push(c);
                 }
                 Err(e) => notes.push(format!("{e}; slot skipped in this pricing")),
@@ -383,14 +394,14 @@ pub fn solve_round_by_slots(
         )?;
         solver_iterations += master.iterations;
         solver_seconds += master.seconds;
-        let priced = price_all(&master.lambda);
+        let (priced, wall) = price_all(&master.lambda);
+        solver_seconds += wall;
         let mut rc_sum = 0.0;
         let mut priced_all = true;
         for (cols, res) in columns.iter_mut().zip(priced) {
             match res {
-                Ok((c, it, s)) => {
+                Ok((c, it, _)) => {
                     solver_iterations += it;
-                    solver_seconds += s;
                     let best = cols
                         .iter()
                         .map(|c| c.value(&master.lambda))
