@@ -135,7 +135,7 @@ pub fn price_slot(
     slot: usize,
     lambda: &[f64],
     settings: &SolveSettings,
-) -> Result<(Column, u32, f64)> {
+) -> Result<Priced> {
     let mut p = ConicProblem::new();
     let sv = push_slot(&mut p, sc, geo, point, fr, slot);
     for (&r, l) in sv.r.iter().zip(lambda) {
@@ -211,6 +211,9 @@ pub fn price_scale(geo: &Geometry, point: &ScaPoint, fr: &P2Frame, comm: &[usize
 /// How many times the elastic slack's price is raised (×4 each) before a
 /// master that still needs it is declared infeasible.
 const MAX_ESCALATIONS: usize = 10;
+
+/// A pricing result: the column, Clarabel's iterations and solve time.
+type Priced = (Column, u32, f64);
 
 /// The restricted master's solution.
 struct Master {
@@ -360,7 +363,7 @@ pub fn solve_round_by_slots(
             )]
         })
         .collect();
-    let price_all = |lambda: &[f64]| -> (Vec<Result<(Column, u32, f64)>>, f64) {
+    let price_all = |lambda: &[f64]| -> (Vec<Result<Priced>>, f64) {
         let t = Instant::now();
         let res: Vec<_> = comm
             .par_iter()
