@@ -12,11 +12,13 @@
 //!   ½ r₀ρsA·‖v‖³, with C17 linearised, y⁻² ≤ yᵗ² + 2yᵗ(y − yᵗ) +
 //!   (‖vᵗ‖² + 2vᵗ·(v − vᵗ))/v₀², y⁻² through a power cone; ‖v‖³ through a SOC
 //!   and a power cone. The surrogate is an upper bound of P(‖v‖), tight at vᵗ.
-//! - Rates: each slot's exact rate log2(1 + SINR_k(q)) with the fixed beams
-//!   is expanded to first order in q[n−1] around the current point (the role
-//!   of the paper's J_k and s_k expansions, C2a-hat/C2b-hat/C18, which are not
-//!   global bounds either); C2c's average-rate constraint on the expansion.
-//! - Because the expansion is not a bound, q moves inside a trust region
+//! - Rates as the paper builds them: per moving slot and user, s_k ≥
+//!   ‖q − d_k‖² + H² (C18), the user's own gain J_k and the other beams'
+//!   gains expanded to first order in s_k (eq. (J_tilde); C2a-hat with the
+//!   DC bound of the product μ'β, C2b-hat), log(1 + μ') through the
+//!   exponential cone, and C2c's average over the slots (fixed slots — the
+//!   start, hover slots, a fixed path's corners — count their exact rate).
+//! - Because the expansions are not bounds, q moves inside a trust region
 //!   (shrunk on rejection) and a step is accepted only if the exact evaluator
 //!   says the new plan is feasible and its true objective is not larger.
 //! - Baseline 1 (Section IV, erratum 10) runs P4 on a fixed polyline
@@ -29,12 +31,13 @@ use std::time::Instant;
 
 use crate::error::Result;
 use crate::evaluate::{finish_plan, Decision};
-use crate::model::channel::{rate, sinr, user_channel};
+use crate::model::channel::{rate, sinr, steering_vector_cos, user_channel};
 use crate::model::horizontal_distance;
 use crate::model::power::induced_factor;
 use crate::model::CVec;
 use crate::optimize::conic::{
-    nonneg_block, pow_block, soc_block, zero_block, Affine, Block, ConicProblem, SolveSettings,
+    log_block, nonneg_block, pow_block, soc_block, square_le_block, zero_block, Affine, Block,
+    ConicProblem, SolveSettings,
 };
 use crate::scenario::Scenario;
 
@@ -269,18 +272,124 @@ pub fn induced_blocks(
     ]
 }
 
-/// One slot's first-order rate expansion: (q index, rate at qᵗ, ∇rate, qᵗ).
-pub type RateTerm = ([usize; 2], f64, [f64; 2], [f64; 2]);
+/// G(s) = β₀²·|a(s)ᴴ w|², the beam's gain at a user at squared distance s
+/// (a(s) the steering vector at cos θ = H/√s), so |h_kᴴ w|² = G(s_k)/s_k;
+/// the paper's J_k[n] (eq. (J)) is G for the user's own beam.
+pub fn beam_gain(sc: &Scenario, s: f64, w: &CVec) -> f64 {
+    let a = steering_vector_cos(
+        sc.altitude() / s.sqrt(),
+        sc.m(),
+        sc.uav.antenna_spacing_wavelengths,
+    );
+    sc.beta0().powi(2) * a.dotc(w).norm_sqr()
+}
 
-/// C2c on the expanded rates: (1/N) Σ_n [r_n + ∇r_n·(q[n−1] − qᵗ[n−1])] ≥ R_min.
-pub fn rate_block(terms: &[RateTerm], r_min: f64) -> Block {
-    let n = terms.len() as f64;
-    let mut e = Affine::constant(-r_min);
-    for (q, r, g, qt) in terms {
-        e = e
-            .plus_const((r - g[0] * qt[0] - g[1] * qt[1]) / n)
-            .plus_var(q[0], g[0] / n)
-            .plus_var(q[1], g[1] / n);
+/// One user's rate rows in one moving slot of P4, in s' = s_k/sᵗ_k (so the
+/// solver sees O(1) numbers) and the scaled auxiliaries μ = t·μ', β = u·β'
+/// of the SCA point (t, u = μᵗ, βᵗ at least 1):
+/// - C18: s_k ≥ ‖q − d_k‖² + H², i.e. ‖(q − d_k)/√sᵗ‖² ≤ s' − H²/sᵗ;
+/// - C2b-hat: Σ_{i≠k} J̃_i(s') + s' ≤ u·β', interference of the other beams
+///   (and of a sensing beam) at the user in units of σ²sᵗ;
+/// - C2a-hat with the product's DC bound (erratum 3, as in P2):
+///   ½(μ' + β')² ≤ J̃_k(s')/(t·u) + μ'ᵗμ' + β'ᵗβ' − ½(μ'ᵗ² + β'ᵗ²);
+/// - C2c per slot: r ≤ ln(1 + t·μ') (exponential cone).
+///
+/// J̃(s') = J(1) + J'(1)(s' − 1) is the first-order expansion of each
+/// gain in s (eq. (J_tilde)), not a bound; hence P4's trust region and its
+/// acceptance of a step only after the exact evaluator.
+#[derive(Debug, Clone)]
+pub struct RateRows {
+    /// (J(1), J'(1)) of the user's own beam, in units of σ²sᵗ.
+    pub own: (f64, f64),
+    /// Σ over the other beams of (J(1), J'(1)), same units.
+    pub others: (f64, f64),
+    /// sᵗ = ‖qᵗ − d_k‖² + H² (m²).
+    pub s_t: f64,
+    pub user: [f64; 2],
+    pub altitude: f64,
+}
+
+impl RateRows {
+    /// The expansions at the slot's current position `q_t` for user k.
+    pub fn at(
+        sc: &Scenario,
+        q_t: [f64; 2],
+        beams: &[CVec],
+        sb: Option<&CVec>,
+        k: usize,
+    ) -> RateRows {
+        let user = sc.users[k].position;
+        let r = horizontal_distance(q_t, user);
+        let s_t = r * r + sc.altitude() * sc.altitude();
+        let unit = sc.user_noise_w() * s_t;
+        // Value and derivative in s' at 1 (central difference, step 1e-6).
+        let expand = |w: &CVec| {
+            let g = |sp: f64| beam_gain(sc, s_t * sp, w) / unit;
+            let h = 1e-6;
+            (g(1.0), (g(1.0 + h) - g(1.0 - h)) / (2.0 * h))
+        };
+        let own = expand(&beams[k]);
+        let others = beams
+            .iter()
+            .enumerate()
+            .filter(|(i, _)| *i != k)
+            .map(|(_, w)| w)
+            .chain(sb)
+            .map(expand)
+            .fold((0.0, 0.0), |a, b| (a.0 + b.0, a.1 + b.1));
+        RateRows {
+            own,
+            others,
+            s_t,
+            user,
+            altitude: sc.altitude(),
+        }
+    }
+
+    /// SINR and β = interference/(σ²sᵗ) + 1 at the point (s' = 1).
+    pub fn point(&self) -> (f64, f64) {
+        let beta = self.others.0 + 1.0;
+        (self.own.0 / beta, beta)
+    }
+
+    /// The blocks, for variables q (2), s', μ', β', r.
+    pub fn blocks(&self, q: [usize; 2], sp: usize, mu: usize, beta: usize, r: usize) -> Vec<Block> {
+        let (mu_t, beta_t) = self.point();
+        let (t, u) = (mu_t.max(1.0), beta_t.max(1.0));
+        let inv = 1.0 / self.s_t.sqrt();
+        let c18 = {
+            let w = Affine::var(sp, 1.0).plus_const(-self.altitude * self.altitude / self.s_t);
+            let z: Vec<Affine> = (0..2)
+                .map(|d| Affine::var(q[d], inv).plus_const(-self.user[d] * inv))
+                .collect();
+            // ‖z‖² ≤ w as ‖(z, w/2 − 1/2)‖ ≤ w/2 + 1/2.
+            let half = w.scale(0.5);
+            let mut rest = z;
+            rest.push(half.clone().plus_const(-0.5));
+            soc_block(half.plus_const(0.5), rest)
+        };
+        let lin = |(g, dg): (f64, f64)| Affine::var(sp, dg).plus_const(g - dg);
+        let c2b = nonneg_block(vec![Affine::var(beta, u)
+            .add_scaled(&lin(self.others), -1.0)
+            .plus_var(sp, -1.0)]);
+        let (mt, bt) = (mu_t / t, beta_t / u);
+        let rhs = lin(self.own)
+            .scale(1.0 / (t * u))
+            .plus_var(mu, mt)
+            .plus_var(beta, bt)
+            .plus_const(-0.5 * (mt * mt + bt * bt));
+        let c2a = square_le_block(Affine::var(mu, 1.0).plus_var(beta, 1.0), &rhs);
+        let bounds = nonneg_block(vec![Affine::var(mu, 1.0), Affine::var(beta, 1.0)]);
+        let c2c = log_block(Affine::var(r, 1.0), Affine::var(mu, t).plus_const(1.0));
+        vec![c18, c2b, c2a, bounds, c2c]
+    }
+}
+
+/// C2c's average: Σ_n r_k[n] + (the fixed slots' exact rates, nats) ≥ N·R_min·ln 2.
+pub fn rate_sum_block(r: &[usize], fixed_nats: f64, n_slots: usize, r_min: f64) -> Block {
+    let mut e = Affine::constant(fixed_nats - n_slots as f64 * r_min * std::f64::consts::LN_2);
+    for &ri in r {
+        e = e.plus_var(ri, 1.0);
     }
     nonneg_block(vec![e])
 }
@@ -306,28 +415,6 @@ pub fn slot_rate(sc: &Scenario, q: [f64; 2], beams: &[CVec], sb: Option<&CVec>, 
         sc.beta0(),
     );
     rate(sinr(&h, beams, k, sb, sc.user_noise_w()))
-}
-
-/// ∂/∂q of [`slot_rate`] by central differences (step 1 mm; the rate varies
-/// on the scale of the altitude and of the half-wavelength phase pattern seen
-/// from tens of metres, so the truncation error is far below the margins).
-pub fn rate_gradient(
-    sc: &Scenario,
-    q: [f64; 2],
-    beams: &[CVec],
-    sb: Option<&CVec>,
-    k: usize,
-) -> [f64; 2] {
-    let h = 1e-3;
-    let mut g = [0.0; 2];
-    for d in 0..2 {
-        let mut a = q;
-        let mut b = q;
-        a[d] += h;
-        b[d] -= h;
-        g[d] = (slot_rate(sc, a, beams, sb, k) - slot_rate(sc, b, beams, sb, k)) / (2.0 * h);
-    }
-    g
 }
 
 /// Builds P4 around the decision `d` with trust radius ρ; with a `path`,
@@ -433,20 +520,34 @@ pub fn build_p4(
             p.push(b);
         }
     }
+    // Rates (C18, C2a-hat, C2b-hat, C2c): the paper's rows in every slot
+    // whose waypoint moves; the exact rate, a constant, where it is fixed
+    // (the start q[0], hover slots, a fixed path's corners).
     for (k, u) in sc.users.iter().enumerate() {
-        let terms: Vec<_> = (0..n)
-            .map(|i| {
-                let sb = d.sensing_beams[i].as_ref();
-                let q = d.positions[i];
-                (
-                    vars.q[i],
-                    slot_rate(sc, q, &d.beams[i], sb, k),
-                    rate_gradient(sc, q, &d.beams[i], sb, k),
-                    q,
-                )
-            })
-            .collect();
-        p.push(rate_block(&terms, u.min_rate_bps_hz * (1.0 + 1e-5) + 1e-7));
+        let mut rs = Vec::with_capacity(n);
+        let mut fixed = 0.0;
+        for i in 0..n {
+            let sb = d.sensing_beams[i].as_ref();
+            let q = d.positions[i];
+            let pinned =
+                i == 0 || d.sensing[i].is_some() || vars.segments[i].is_some_and(|(a, b)| a == b);
+            if pinned {
+                fixed += slot_rate(sc, q, &d.beams[i], sb, k) * std::f64::consts::LN_2;
+                continue;
+            }
+            let rows = RateRows::at(sc, q, &d.beams[i], sb, k);
+            let (sp, mu, beta, r) = (p.add_vars(1), p.add_vars(1), p.add_vars(1), p.add_vars(1));
+            for blk in rows.blocks(vars.q[i], sp, mu, beta, r) {
+                p.push(blk);
+            }
+            rs.push(r);
+        }
+        p.push(rate_sum_block(
+            &rs,
+            fixed,
+            n,
+            u.min_rate_bps_hz * (1.0 + 1e-5) + 1e-7,
+        ));
     }
     (p, vars)
 }
@@ -563,6 +664,130 @@ pub fn solve_p4(sc: &Scenario, d: &Decision, obj: f64, opts: &P4Options) -> Resu
 mod tests {
     use super::*;
     use clarabel::solver::SupportedConeT;
+
+    /// Whether x is in the block's cone (to 1e-9), for the cones P4 uses.
+    fn holds(b: &Block, x: &[f64]) -> bool {
+        let v: Vec<f64> = b.slacks.iter().map(|e| e.eval(x)).collect();
+        match b.cone {
+            SupportedConeT::NonnegativeConeT(_) => v.iter().all(|s| *s >= -1e-9),
+            SupportedConeT::ZeroConeT(_) => v.iter().all(|s| s.abs() <= 1e-9),
+            SupportedConeT::SecondOrderConeT(_) => {
+                v[0] + 1e-9 >= v[1..].iter().map(|s| s * s).sum::<f64>().sqrt()
+            }
+            SupportedConeT::ExponentialConeT() => v[1] * (v[0] / v[1]).exp() <= v[2] + 1e-9,
+            SupportedConeT::PowerConeT(a) => v[0].powf(a) * v[1].powf(1.0 - a) + 1e-9 >= v[2].abs(),
+            _ => panic!("cone not used by P4"),
+        }
+    }
+
+    fn fig3() -> Scenario {
+        let path =
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("missions/paper-fig3.toml");
+        Scenario::from_path(&path).expect("bundled scenario")
+    }
+
+    #[test]
+    fn beam_gain_follows_the_steering_phase_with_distance() {
+        // paper-fig3: M = 6, half-wavelength spacing, H = 40 m, β₀ = 1e-3.
+        // w = e₁: |a(s)ᴴ w|² = 1 at any s, so G = β₀² = 1e-6.
+        // w = e₁ + e₂: |1 + e^{−jx}|² = 2 + 2 cos x with x = π·H/√s:
+        // straight above (s = H²) x = π → 0; at s = 4H² x = π/2 → 2β₀².
+        let sc = fig3();
+        let h2 = 1600.0;
+        let mut e1 = CVec::zeros(6);
+        e1[0] = num_complex::Complex64::new(1.0, 0.0);
+        let mut e12 = e1.clone();
+        e12[1] = num_complex::Complex64::new(1.0, 0.0);
+        for s in [h2, 4.0 * h2, 100.0 * h2] {
+            assert!((beam_gain(&sc, s, &e1) - 1e-6).abs() < 1e-18);
+        }
+        assert!(beam_gain(&sc, h2, &e12).abs() < 1e-18);
+        assert!((beam_gain(&sc, 4.0 * h2, &e12) - 2e-6).abs() < 1e-15);
+    }
+
+    #[test]
+    fn rate_rows_hold_tightly_at_the_sca_point_and_match_the_exact_rate() {
+        // At q = qᵗ, s' = 1, μ = SINR, β = interference/(σ²sᵗ) + 1 and
+        // r = ln(1 + SINR) every row holds, C18 and C2a with equality: a
+        // slightly larger μ' breaks C2a. And SINR there is the exact
+        // evaluator's SINR of the slot (J(1)/(Σ J_i(1) + 1) in σ²sᵗ units).
+        let sc = fig3();
+        let d = crate::optimize::heuristic::heuristic_decision(
+            &sc,
+            crate::optimize::heuristic::Via::Targets,
+        )
+        .expect("heuristic");
+        let i = 5;
+        let q = d.positions[i];
+        for k in 0..sc.k() {
+            let rows = RateRows::at(&sc, q, &d.beams[i], None, k);
+            let (mu_t, beta_t) = rows.point();
+            let exact = slot_rate(&sc, q, &d.beams[i], None, k);
+            assert!(
+                ((1.0 + mu_t).log2() - exact).abs() < 1e-12,
+                "{mu_t} vs rate {exact}"
+            );
+            let (t, u) = (mu_t.max(1.0), beta_t.max(1.0));
+            // Variables: q 0..2, s' 2, μ' 3, β' 4, r 5.
+            let mut x = vec![q[0], q[1], 1.0, mu_t / t, beta_t / u, mu_t.ln_1p()];
+            let blocks = rows.blocks([0, 1], 2, 3, 4, 5);
+            assert!(blocks.iter().all(|b| holds(b, &x)), "user {k}");
+            // C18 tight: s' − H²/sᵗ = ‖q − d‖²/sᵗ.
+            x[2] -= 1e-6;
+            assert!(!holds(&blocks[0], &x));
+            x[2] += 1e-6;
+            x[3] *= 1.0 + 1e-4;
+            assert!(!holds(&blocks[2], &x), "C2a not tight for user {k}");
+        }
+    }
+
+    #[test]
+    fn rate_sum_block_counts_fixed_slots() {
+        // N = 4 slots, R = 1 bps/Hz: Σ r + fixed ≥ 4 ln 2 = 2.7726 nats.
+        // r = (0.5, 0.5), fixed 1.8: 2.8 ≥ 2.7726 holds; fixed 1.7 does not.
+        let b = rate_sum_block(&[0, 1], 1.8, 4, 1.0);
+        assert!(holds(&b, &[0.5, 0.5]));
+        let b = rate_sum_block(&[0, 1], 1.7, 4, 1.0);
+        assert!(!holds(&b, &[0.5, 0.5]));
+    }
+
+    #[test]
+    fn kinematics_speed_and_accel_blocks() {
+        // C8 with δt = 2: q0 = (1, 1), v = (3, −1) → q1 = (7, −1).
+        let k = kinematics_block([0, 1], [2, 3], [4, 5], 2.0);
+        let mut x = vec![1.0, 1.0, 7.0, -1.0, 3.0, -1.0];
+        assert!(holds(&k, &x));
+        x[2] = 7.1;
+        assert!(!holds(&k, &x));
+        // C10: ‖(3, 4)‖ = 5 ≤ 5 holds, ≤ 4.9 does not.
+        assert!(holds(&speed_block([0, 1], 5.0), &[3.0, 4.0]));
+        assert!(!holds(&speed_block([0, 1], 4.9), &[3.0, 4.0]));
+        // C9: ‖v1 − v0‖ = ‖(3, 4)‖ = 5 ≤ a·δt = 5.
+        let a = accel_block(Some([0, 1]), [2, 3], 5.0);
+        assert!(holds(&a, &[1.0, 1.0, 4.0, 5.0]));
+        assert!(!holds(&a, &[1.0, 1.0, 4.1, 5.0]));
+    }
+
+    #[test]
+    fn cube_and_induced_blocks_bound_the_propulsion_terms() {
+        // ‖v‖ = 5: s = 5 and c = 125 = 5³ hold, c = 124 does not.
+        let [soc, pow] = cube_blocks([0, 1], 2, 3);
+        let x = [3.0, 4.0, 5.0, 125.0];
+        assert!(holds(&soc, &x) && holds(&pow, &x));
+        assert!(!holds(&pow, &[3.0, 4.0, 5.0, 124.0]));
+        // C17 at its point: v = vᵗ = (3, 4), v₀ = 4.03, yᵗ the induced factor
+        // there (y⁻² = y² + ‖v‖²/v₀²), t = y⁻²: both rows hold; a y 1 % below
+        // the factor breaks the linearised row (t ≥ y⁻² then exceeds the tangent).
+        let v0 = 4.03;
+        let y_t = induced_factor(5.0, v0);
+        assert!((y_t.powi(-2) - (y_t * y_t + 25.0 / (v0 * v0))).abs() < 1e-9);
+        let [p, lin] = induced_blocks([0, 1], 2, 3, y_t, [3.0, 4.0], v0);
+        let x = [3.0, 4.0, y_t, y_t.powi(-2)];
+        assert!(holds(&p, &x) && holds(&lin, &x));
+        let y = 0.99 * y_t;
+        let x = [3.0, 4.0, y, y.powi(-2)];
+        assert!(holds(&p, &x) && !holds(&lin, &x));
+    }
 
     #[test]
     fn path_segment_block_rows() {
