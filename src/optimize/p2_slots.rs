@@ -348,8 +348,8 @@ pub fn solve_round_by_slots(
     let mut solver_iterations = 0u32;
     let mut solver_seconds = 0.0;
     // Elastic slack's price: ten times the largest marginal price of a nat
-    // (see price_scale), raised tenfold while a converged master still
-    // leans on the slack.
+    // (see price_scale), raised fourfold after every master that still
+    // leans on the slack (at most MAX_ESCALATIONS times).
     let mut penalty = 10.0 * price_scale(geo, point, &fr, &comm);
     let mut columns: Vec<Vec<Column>> = comm
         .iter()
