@@ -13,8 +13,8 @@ use crate::model::power::propulsion_power;
 use crate::optimize::arcs::lengthen;
 use crate::optimize::beamforming::{solve_p2, P2Options, P2Result};
 use crate::optimize::heuristic::{
-    decision_of_trajectory, heuristic_decision, heuristic_trajectory, heuristic_trajectory_with,
-    shortest_order, Choice, Trajectory, Via,
+    decision_of_trajectory, heuristic_decision, heuristic_path, heuristic_trajectory,
+    heuristic_trajectory_with, shortest_order, Choice, Trajectory, Via,
 };
 use crate::optimize::trajectory::{project_on_segment, solve_p4, P4Options};
 use crate::optimize::zero_forcing::zf_beams;
@@ -461,36 +461,17 @@ pub fn plan_proposed(sc: &Scenario, progress: Progress) -> Result<Plan> {
     Err(first_err.unwrap_or_else(|| Error::Internal("no initial point".into())))
 }
 
-/// Baseline 1's fixed path (Section IV, erratum 10): start, every target and
-/// every user in the order of the shortest path (the order in which
-/// `heuristic_trajectory(sc, Via::UsersAndTargets)` visits them), end;
-/// a point repeating its predecessor is dropped.
-pub fn baseline1_path(sc: &Scenario) -> Vec<[f64; 2]> {
-    let points: Vec<[f64; 2]> = sc
-        .targets
-        .iter()
-        .map(|t| t.position)
-        .chain(sc.users.iter().map(|u| u.position))
-        .collect();
-    let order = shortest_order(sc.mission.start, sc.mission.end, &points);
-    let mut path = vec![sc.mission.start];
-    for p in order
-        .iter()
-        .map(|&i| points[i])
-        .chain(std::iter::once(sc.mission.end))
-    {
-        if path
-            .last()
-            .is_none_or(|l| horizontal_distance(*l, p) > 1e-9)
-        {
-            path.push(p);
-        }
-    }
+/// Baseline 1's fixed path (Section IV, erratum 10): the heuristic's
+/// polyline through every target and every user in the shortest order
+/// ([`heuristic_path`]), a point repeating its predecessor dropped.
+pub fn baseline1_path(sc: &Scenario) -> Result<Vec<[f64; 2]>> {
+    let mut path = heuristic_path(sc, Via::UsersAndTargets)?;
+    path.dedup_by(|b, a| horizontal_distance(*a, *b) <= 1e-9);
     if path.len() == 1 {
         // Start = end and nothing in between: a one-point path.
         path.push(sc.mission.end);
     }
-    path
+    Ok(path)
 }
 
 /// Distance (m) from q to the polyline `path` (at least two vertices).
@@ -509,7 +490,7 @@ pub fn distance_to_path(path: &[[f64; 2]], q: [f64; 2]) -> f64 {
 pub fn plan_baseline1(sc: &Scenario, progress: Progress) -> Result<Plan> {
     let t0 = Instant::now();
     let d = heuristic_decision(sc, Via::UsersAndTargets)?;
-    let path = baseline1_path(sc);
+    let path = baseline1_path(sc)?;
     if let Some(i) = d
         .positions
         .iter()

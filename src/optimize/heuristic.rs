@@ -318,8 +318,10 @@ pub struct Choice {
     pub moves: Vec<(usize, usize)>,
 }
 
-/// [`heuristic_trajectory`] with the discrete choices given.
-pub fn heuristic_trajectory_with(sc: &Scenario, via: Via, choice: &Choice) -> Result<Trajectory> {
+/// The polyline the heuristic flies: start, the via-points in `choice`'s
+/// order (the shortest by default), end; a user on top of its neighbour or
+/// of the end point adds nothing and is left out.
+fn via_nodes(sc: &Scenario, via: Via, choice: &Choice) -> Result<Vec<Node>> {
     let mut points: Vec<([f64; 2], NodeKind)> = sc
         .targets
         .iter()
@@ -364,6 +366,21 @@ pub fn heuristic_trajectory_with(sc: &Scenario, via: Via, choice: &Choice) -> Re
         let end = sc.mission.end;
         move |n| !(n.kind == NodeKind::User && horizontal_distance(n.p, end) < 1e-9)
     });
+    Ok(nodes)
+}
+
+/// The vertices of the heuristic's polyline for `via` in the shortest order
+/// (what [`heuristic_trajectory`] flies through).
+pub fn heuristic_path(sc: &Scenario, via: Via) -> Result<Vec<[f64; 2]>> {
+    Ok(via_nodes(sc, via, &Choice::default())?
+        .into_iter()
+        .map(|n| n.p)
+        .collect())
+}
+
+/// [`heuristic_trajectory`] with the discrete choices given.
+pub fn heuristic_trajectory_with(sc: &Scenario, via: Via, choice: &Choice) -> Result<Trajectory> {
+    let nodes = via_nodes(sc, via, choice)?;
 
     let dt = sc.dt();
     let a = sc.uav.a_max_mps2 * dt; // a_max·δt, the largest speed change per slot (C9)

@@ -111,8 +111,8 @@ pub struct SlotRound {
     pub notes: Vec<String>,
 }
 
-/// The communication-only slots (no sensing candidate, so no C4/C6 terms)
-/// and the core (every other slot).
+/// (core, communication): the slots that may sense (they carry C4/C6
+/// terms and stay in the master) and every other slot.
 pub fn split_slots(geo: &Geometry) -> (Vec<usize>, Vec<usize>) {
     (0..geo.hbar.len()).partition(|&s| !geo.candidates[s].is_empty())
 }
@@ -222,7 +222,6 @@ struct Master {
     theta: Vec<Vec<usize>>,
     lambda: Vec<f64>,
     slack: Vec<f64>,
-    objective: f64,
     /// The transmit part of the objective (no C11b penalty, no slack).
     transmit: f64,
     iterations: u32,
@@ -312,7 +311,6 @@ fn solve_master(
         transmit,
         lambda: rows.iter().map(|&r| sol.z[r].max(0.0)).collect(),
         slack: (0..k).map(|i| sol.x[slack0 + i].max(0.0)).collect(),
-        objective: sol.objective,
         iterations: sol.iterations,
         seconds: sol.seconds + sol.failed_seconds,
         core: core_vars,
@@ -426,7 +424,7 @@ pub fn solve_round_by_slots(
         last_gap = gap;
         tracing::debug!(
             iteration = iterations,
-            master_objective = master.objective,
+            master_transmit = master.transmit,
             rel_gap = gap,
             slack = master.slack.iter().sum::<f64>(),
             "P2 slot decomposition"
