@@ -15,6 +15,7 @@ pub mod cli;
 pub mod cmd_figures;
 pub mod cmd_fly;
 pub mod cmd_link;
+pub mod decision;
 pub mod error;
 pub mod evaluate;
 pub mod figures;
@@ -22,10 +23,12 @@ pub mod flight;
 pub mod link;
 pub mod mission;
 pub mod model;
+pub mod observe;
 pub mod optimize;
 pub mod plan;
 pub mod planner;
 pub mod scenario;
+pub mod scheme;
 pub mod util;
 
 // The BLAS/LAPACK that Clarabel's SDP support calls: Debian's OpenBLAS

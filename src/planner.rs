@@ -6,7 +6,8 @@
 use std::time::Instant;
 
 use crate::error::{Error, Result};
-use crate::evaluate::{finish_plan, Decision, Evaluation};
+use crate::decision::{finish_plan, Decision};
+use crate::evaluate::Evaluation;
 use crate::model::horizontal_distance;
 use crate::model::power::min_power_speed;
 use crate::model::power::propulsion_power;

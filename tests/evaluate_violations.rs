@@ -6,9 +6,8 @@ use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use isac_planner::evaluate::{
-    evaluate, finish_plan, Decision, Evaluation, Violation, REL_TOL, SNR_DB_FLOOR,
-};
+use isac_planner::decision::{finish_plan, Decision};
+use isac_planner::evaluate::{evaluate, Evaluation, Violation, REL_TOL, SNR_DB_FLOOR};
 use isac_planner::model::power::propulsion_power;
 use isac_planner::model::CVec;
 use isac_planner::optimize::heuristic::{heuristic_decision, Via};

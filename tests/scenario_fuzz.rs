@@ -11,7 +11,7 @@ use std::path::Path;
 use std::sync::mpsc;
 use std::time::Duration;
 
-use isac_planner::evaluate::finish_plan;
+use isac_planner::decision::finish_plan;
 use isac_planner::optimize::heuristic::{heuristic_decision, Via};
 use isac_planner::scenario::{Scenario, ScenarioError};
 use proptest::prelude::*;

@@ -2,7 +2,7 @@
 //! t1 hovered in slot 16 at (150, 150), t2 in slot 39 at (350, 150), H = 40 m).
 
 use super::*;
-use crate::evaluate::finish_plan;
+use crate::decision::finish_plan;
 use crate::mission::{build_mission, Autopilot, MissionOptions};
 use crate::optimize::heuristic::{heuristic_decision, Via};
 

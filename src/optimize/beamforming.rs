@@ -15,7 +15,7 @@ use nalgebra::SymmetricEigen;
 use num_complex::Complex64;
 
 use crate::error::{Error, Result};
-use crate::evaluate::Decision;
+use crate::decision::Decision;
 use crate::model::channel::{sinr, steering_vector, user_channel};
 use crate::model::sensing::{desired_covariance, snr_scale};
 use crate::model::{horizontal_distance, CMat, CVec};
@@ -1577,7 +1577,7 @@ mod tests {
         assert_eq!(forced_candidates(&sc, &geo), vec![true]);
         let r = solve_p2(&sc, &d, &P2Options::default()).unwrap();
         assert_eq!(r.decision.sensing, vec![Some(0)]);
-        let (_, ev) = crate::evaluate::finish_plan(&sc, "test", &r.decision).unwrap();
+        let (_, ev) = crate::decision::finish_plan(&sc, "test", &r.decision).unwrap();
         // A hover "trajectory" is no mission (start and end are elsewhere);
         // every other constraint holds.
         let other: Vec<_> = ev

@@ -8,7 +8,7 @@ use std::path::Path;
 use proptest::prelude::*;
 
 use crate::bound::lower_bound;
-use crate::evaluate::{finish_plan, Decision};
+use crate::decision::{finish_plan, Decision};
 use crate::model::power::propulsion_power;
 use crate::optimize::heuristic::{heuristic_beams, heuristic_decision, Trajectory, Via};
 use crate::scenario::Scenario;

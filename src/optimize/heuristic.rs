@@ -13,7 +13,7 @@
 use num_complex::Complex64;
 
 use crate::error::{Error, Result};
-use crate::evaluate::Decision;
+use crate::decision::Decision;
 use crate::model::channel::{rate, sinr, steering_vector_cos, user_channel};
 use crate::model::horizontal_distance;
 use crate::model::power::min_power_speed;

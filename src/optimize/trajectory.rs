@@ -30,7 +30,7 @@
 use std::time::Instant;
 
 use crate::error::Result;
-use crate::evaluate::{finish_plan, Decision};
+use crate::decision::{finish_plan, Decision};
 use crate::model::channel::{rate, sinr, steering_vector_cos, user_channel};
 use crate::model::horizontal_distance;
 use crate::model::power::induced_factor;
