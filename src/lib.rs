@@ -7,14 +7,11 @@
 //! [`planner`] runs the schemes (optimize → evaluate → plan). [`figures`]
 //! draws plans (downstream of [`plan`]). [`flight`] holds a flown track
 //! against its plan (plan, mission, model, scenario; no I/O, no link).
-//! [`cli`], [`cmd_figures`], [`cmd_link`] and [`cmd_fly`] are the
-//! orchestrators of the commands and may use everything.
+//! [`app`] is the binary's orchestration (command line, exit codes, progress,
+//! one body per command) and may use everything.
 
+pub mod app;
 pub mod bound;
-pub mod cli;
-pub mod cmd_figures;
-pub mod cmd_fly;
-pub mod cmd_link;
 pub mod decision;
 pub mod error;
 pub mod evaluate;

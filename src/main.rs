@@ -1,11 +1,13 @@
-//! `isac-planner`: parses the command line and calls the library.
+//! `isac-planner`: parses the command line and runs the command
+//! ([`isac_planner::app`]); an error is printed with its causes and ends the
+//! process with its exit code.
 
 use clap::Parser;
-use isac_planner::cli::{run, Cli};
+use isac_planner::app::{progress::init_logging, run, Cli};
 
 fn main() {
     let cli = Cli::parse();
-    init_tracing(cli.quiet, cli.verbose);
+    init_logging(cli.quiet, cli.verbose);
     if let Err(e) = run(&cli) {
         let mut msg = format!("error: {e}");
         let mut src = std::error::Error::source(&e);
@@ -16,23 +18,4 @@ fn main() {
         eprintln!("{msg}");
         std::process::exit(e.exit_code());
     }
-}
-
-fn init_tracing(quiet: bool, verbose: u8) {
-    let default = if quiet {
-        "error"
-    } else {
-        match verbose {
-            0 => "info",
-            1 => "debug",
-            _ => "trace",
-        }
-    };
-    let filter = tracing_subscriber::EnvFilter::try_from_default_env()
-        .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new(default));
-    tracing_subscriber::fmt()
-        .with_env_filter(filter)
-        .with_writer(std::io::stderr)
-        .with_target(false)
-        .init();
 }

@@ -133,10 +133,7 @@ pub struct SolveReport {
 impl Plan {
     /// Reads and parses a plan file.
     pub fn from_path(path: &Path) -> Result<Plan> {
-        let text = std::fs::read_to_string(path).map_err(|e| Error::Io {
-            path: path.to_path_buf(),
-            source: e,
-        })?;
+        let text = crate::util::read_to_string(path)?;
         let plan: Plan = serde_json::from_str(&text).map_err(|e| Error::BadPlan {
             path: path.to_path_buf(),
             message: format!("line {} column {}: {}", e.line(), e.column(), e),
@@ -167,6 +164,6 @@ impl Plan {
     pub fn write(&self, path: &Path) -> Result<()> {
         let text =
             serde_json::to_string_pretty(self).map_err(|e| Error::Internal(e.to_string()))?;
-        crate::util::write_atomic(path, text.as_bytes())
+        Ok(crate::util::write_atomic(path, text.as_bytes())?)
     }
 }

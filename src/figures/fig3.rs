@@ -17,14 +17,16 @@ use crate::error::Result;
 use crate::model::power::min_power_speed;
 use crate::scenario::Scenario;
 
-/// File names (without extension) of the three figures in the output directory.
+/// File name (without extension) of Fig. 3(a) in the output directory.
 pub const TRAJECTORIES: &str = "fig3a-trajectories";
+/// File name (without extension) of Fig. 3(b).
 pub const SPEED: &str = "fig3b-speed";
 /// The power-versus-SNR figure: "power" and "snr" in its name (shared/spec/cli.md).
 pub const POWER_VS_SNR: &str = "fig3c-power-vs-snr";
 
 /// Everything Figure 3 shows.
 pub struct Fig3<'a> {
+    /// The scenario as given (users, targets, start, end).
     pub scenario: &'a Scenario,
     /// One per scheme, at the scenario's own thresholds: (a) and (b).
     pub runs: Vec<Run<'a>>,
@@ -78,8 +80,11 @@ fn missing_notes(runs: &[Run]) -> Vec<String> {
 /// A map of trajectories q[0..N] with users, targets, start, end and the
 /// hover (sensing) points; Fig. 3(a) and the plan plot's map.
 pub struct Trajectories<'a> {
+    /// The caption.
     pub title: String,
+    /// Users, targets, start and end.
     pub scenario: &'a Scenario,
+    /// One trajectory per run, in the scheme colours.
     pub runs: Vec<Run<'a>>,
     /// Draw the last run dashed in grey (the "without sensing targets" one).
     pub dashed_last: bool,

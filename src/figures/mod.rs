@@ -3,7 +3,7 @@
 //! the numbers it plots.
 //!
 //! Downstream of [`crate::plan`]: this module draws plans, it never makes one
-//! (the sweep that makes them is [`crate::cmd_figures`]). PNG text is
+//! (the sweep that makes them is the `figures` command of the binary). PNG text is
 //! rasterised by plotters' `ab_glyph` backend from the bundled DejaVu Sans
 //! (`assets/fonts/`, Bitstream Vera licence), so a machine without system
 //! fonts or font libraries (fontconfig, freetype) renders it all the same;
@@ -108,7 +108,7 @@ fn encode_png(rgb: &[u8], w: u32, h: u32) -> Result<Vec<u8>> {
 
 /// Writes CSV records (header first) to `path` atomically.
 pub fn write_csv(path: &Path, records: &[Vec<String>]) -> Result<()> {
-    write_atomic(path, csv_bytes(records)?.as_slice())
+    Ok(write_atomic(path, csv_bytes(records)?.as_slice())?)
 }
 
 /// CSV records → bytes (RFC 4180 quoting by the csv crate).
@@ -125,7 +125,9 @@ pub fn csv_bytes(records: &[Vec<String>]) -> Result<Vec<u8>> {
 /// One curve of a figure: a plan, or the short reason it is missing.
 #[derive(Debug, Clone)]
 pub struct Run<'a> {
+    /// The legend label (the scheme's name).
     pub label: String,
+    /// The plan, or the short reason it is missing (legend and notes).
     pub plan: Result<&'a Plan, String>,
 }
 
@@ -241,17 +243,24 @@ fn with_notes<DB: DrawingBackend>(
 
 /// One series of a [`StepPanel`]: a value per slot, or why it is missing.
 pub struct StepSeries {
+    /// The legend label.
     pub label: String,
+    /// The line colour.
     pub color: RGBColor,
+    /// One value per slot n = 1..N, or why the series is missing.
     pub values: Result<Vec<f64>, String>,
 }
 
 /// A chart of per-slot values against time: slot n is drawn flat over
 /// [(n−1)δt, nδt]. Used for Fig. 3(b) and the plan plots.
 pub struct StepPanel {
+    /// The caption.
     pub title: String,
+    /// The y axis label.
     pub y_desc: String,
+    /// The slot length δt, s.
     pub dt: f64,
+    /// The series drawn.
     pub series: Vec<StepSeries>,
     /// A dashed reference level and its legend label.
     pub reference: Option<(f64, String)>,

@@ -14,8 +14,11 @@ pub const MAX_SWEEP_POINTS: usize = 1000;
 /// below TO.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SnrSweep {
+    /// The first threshold, dB.
     pub from_db: f64,
+    /// The last threshold (when on the grid), dB.
     pub to_db: f64,
+    /// The step, dB (> 0).
     pub step_db: f64,
 }
 
@@ -94,7 +97,9 @@ impl FromStr for SnrSweep {
 /// sweep, or the short reason a point has no plan.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PowerSweep {
+    /// The thresholds, dB.
     pub snr_db: Vec<f64>,
+    /// The schemes' names, one column each.
     pub schemes: Vec<String>,
     /// `average_power_w[s][i]`: scheme `schemes[s]` at `snr_db[i]`.
     pub average_power_w: Vec<Vec<Result<f64, String>>>,

@@ -74,9 +74,14 @@ impl MissionError {
 
     /// Maps an error of [`crate::util::write_atomic`] (or another library call
     /// on `path`) into this type, keeping the I/O error where there is one.
-    pub(crate) fn from_crate(path: &std::path::Path, e: crate::error::Error) -> MissionError {
-        match e {
-            crate::error::Error::Io { path, source } => MissionError::Io { path, source },
+    pub(crate) fn from_crate(
+        path: &std::path::Path,
+        e: impl Into<crate::error::Error>,
+    ) -> MissionError {
+        match e.into() {
+            crate::error::Error::Io(crate::util::IoError { path, source }) => {
+                MissionError::Io { path, source }
+            }
             other => MissionError::BadFile {
                 path: path.to_path_buf(),
                 message: other.to_string(),

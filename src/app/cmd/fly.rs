@@ -34,19 +34,23 @@ use std::fs::File;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
-use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use indicatif::ProgressBar;
 use mavlink::dialects::ardupilotmega::{MavCmd, MavMessage, MissionState};
 use mavlink::MavHeader;
 
-use crate::cmd_link::{block_on, send_mission, LinkOpts};
-use crate::error::{Error, Result};
+use super::upload::send_mission;
+use super::vehicle::{block_on, link_config, transfer_config, vehicle_autopilot};
+use crate::app::args::FlyArgs;
+use crate::app::error::AppError;
+use crate::app::progress::flight_bar;
 use crate::flight::{report, FlightEnd, FlightReport, ReportConfig, TrackSample};
 use crate::link::command::{auto_mission_mode_params, command_long, CommandConfig, Messages};
-use crate::link::{Flavor, Link, LinkError};
+use crate::link::{Flavor, Link, LinkError, TransferConfig};
 use crate::mission::geodesy::e7_to_deg;
-use crate::mission::{build_mission, wgs84_to_enu, Autopilot, Finish, MissionOptions};
+use crate::mission::{build_mission, wgs84_to_enu, Autopilot, Mission, MissionOptions};
 use crate::plan::Plan;
 use crate::scenario::{Origin, Scenario};
+use crate::util::{write_atomic, IoError};
 
 /// `GLOBAL_POSITION_INT`'s message id.
 const MSG_GLOBAL_POSITION_INT: f32 = 33.0;
@@ -63,35 +67,6 @@ pub const TRACK_HEADER: [&str; 8] = [
 ];
 /// Position telemetry silent this long (wall time) ends the flight recording.
 const TELEMETRY_LOST: Duration = Duration::from_secs(5);
-
-/// The arguments of `fly`.
-#[derive(Debug, Clone, clap::Args)]
-pub struct FlyArgs {
-    /// The plan (plan.json).
-    pub plan: PathBuf,
-    /// Mission flavour (default: the vehicle's heartbeat).
-    #[arg(long, value_enum)]
-    pub autopilot: Option<Autopilot>,
-    /// Where to write the telemetry track (CSV:
-    /// time_s,lat,lon,alt_m,x_m,y_m,speed_mps,item).
-    #[arg(long, value_name = "TRACK.csv")]
-    pub track: PathBuf,
-    /// The plan's scenario: target positions and hover radii, SNR and energy
-    /// in the report (plan.json does not carry them).
-    #[arg(long, value_name = "FILE")]
-    pub scenario: Option<PathBuf>,
-    /// What the vehicle does after the last waypoint.
-    #[arg(long, value_enum, default_value = "hold")]
-    pub finish: Finish,
-    /// Also write the report as JSON (written atomically).
-    #[arg(long, value_name = "FILE")]
-    pub report_json: Option<PathBuf>,
-    /// At rest, for the sensing time: horizontal speed at most this (m/s).
-    #[arg(long, value_name = "M/S", default_value_t = 0.5)]
-    pub rest_speed: f64,
-    #[command(flatten)]
-    pub link: LinkOpts,
-}
 
 /// Why the recording stopped.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -123,14 +98,11 @@ struct Recorder {
 }
 
 impl Recorder {
-    fn io(&self, e: impl Into<std::io::Error>) -> Error {
-        Error::Io {
-            path: self.path.clone(),
-            source: e.into(),
-        }
+    fn io(&self, e: impl Into<std::io::Error>) -> AppError {
+        IoError::new(&self.path, e.into()).into()
     }
 
-    fn on_message(&mut self, h: &MavHeader, m: &MavMessage) -> Result<()> {
+    fn on_message(&mut self, h: &MavHeader, m: &MavMessage) -> Result<(), AppError> {
         if u8::try_from(h.system_id).ok() != Some(self.vehicle) {
             return Ok(());
         }
@@ -195,8 +167,9 @@ impl Recorder {
     }
 }
 
-/// `isac-planner fly`.
-pub fn fly_cmd(a: &FlyArgs, quiet: bool) -> Result<()> {
+/// Runs `fly`: every check of the input before any link traffic, then the
+/// flight, then the report and its verdict.
+pub fn run(a: &FlyArgs, quiet: bool) -> Result<(), AppError> {
     let plan = Plan::from_path(&a.plan)?;
     let scenario = match &a.scenario {
         Some(p) => Some(Scenario::from_path(p)?),
@@ -206,91 +179,22 @@ pub fn fly_cmd(a: &FlyArgs, quiet: bool) -> Result<()> {
         check_scenario(&plan, sc)?;
     }
     if !a.rest_speed.is_finite() || a.rest_speed <= 0.0 {
-        return Err(Error::BadInput(format!(
+        return Err(AppError::bad_input(format!(
             "--rest-speed {}: must be > 0",
             a.rest_speed
         )));
     }
-    let opts = |ap: Autopilot| MissionOptions {
-        finish: a.finish,
-        ..MissionOptions::for_autopilot(ap)
-    };
     // Check the plan converts before any link traffic.
-    let pre = build_mission(&plan, &opts(a.autopilot.unwrap_or(Autopilot::Px4)))?;
-    let cfg = a.link.transfer_config()?;
+    let pre = build_mission(
+        &plan,
+        &mission_options(a, a.autopilot.unwrap_or(Autopilot::Px4)),
+    )?;
+    let cfg = transfer_config(&a.link)?;
     let csv = csv::WriterBuilder::new()
         .has_headers(false)
         .from_path(&a.track)
-        .map_err(|e| Error::Io {
-            path: a.track.clone(),
-            source: e.into(),
-        })?;
-    let (stop, rec, mission) = block_on(async {
-        let l = Link::connect(a.link.link_config(a.autopilot)?).await?;
-        let autopilot = match a.autopilot {
-            Some(ap) => ap,
-            None => match l.vehicle().flavor {
-                Flavor::ArduPilot => Autopilot::Ardupilot,
-                Flavor::Px4 => Autopilot::Px4,
-                Flavor::Generic => {
-                    return Err(Error::BadInput(format!(
-                        "the vehicle announces autopilot {:?}: say which mission flavour it takes with --autopilot ardupilot|px4",
-                        l.vehicle().autopilot
-                    )))
-                }
-            },
-        };
-        let mission = if autopilot == pre.autopilot {
-            pre
-        } else {
-            build_mission(&plan, &opts(autopilot))?
-        };
-        let mut rx = l.subscribe();
-        send_mission(&l, &mission, &cfg, true, quiet).await?;
-        let bar = if quiet {
-            ProgressBar::hidden()
-        } else {
-            ProgressBar::with_draw_target(
-                Some(mission.items.len() as u64),
-                ProgressDrawTarget::stderr(),
-            )
-        };
-        bar.set_style(
-            ProgressStyle::with_template("{msg:32} [{bar:30}] {pos}/{len}")
-                .unwrap_or_else(|_| ProgressStyle::default_bar())
-                .progress_chars("=> "),
-        );
-        let mut rec = Recorder {
-            origin: plan.origin.clone(),
-            vehicle: l.vehicle().system_id,
-            boot0: None,
-            current: 0,
-            last_seq: u16::try_from(mission.items.len().saturating_sub(1)).unwrap_or(u16::MAX),
-            samples: Vec::new(),
-            csv,
-            path: a.track.clone(),
-            last_flush: Instant::now(),
-            last_position: Instant::now(),
-            done: false,
-            log_every: (!quiet && !std::io::IsTerminal::is_terminal(&std::io::stderr()))
-                .then_some(10.0),
-            next_log: 0.0,
-            bar,
-            items: mission.items.len(),
-        };
-        rec.csv.write_record(TRACK_HEADER).map_err(|e| rec.io(e))?;
-        start_mission(&l, &mut rx, l.vehicle().flavor).await?;
-        if !quiet {
-            println!(
-                "mission started: recording the track to {}",
-                a.track.display()
-            );
-        }
-        let stop = record(&mut rx, &mut rec).await?;
-        rec.bar.finish_and_clear();
-        rec.csv.flush().map_err(|e| rec.io(e))?;
-        Ok::<_, Error>((stop, rec, mission))
-    })??;
+        .map_err(|e| IoError::new(&a.track, e.into()))?;
+    let (stop, rec, mission) = block_on(fly(a, &plan, pre, &cfg, csv, quiet))??;
     let end = FlightEnd {
         completed: stop == Stop::Completed,
         time_s: rec.samples.last().map(|s| s.time_s),
@@ -303,16 +207,78 @@ pub fn fly_cmd(a: &FlyArgs, quiet: bool) -> Result<()> {
     print_report(&r, &a.track, rec.samples.len());
     if let Some(p) = &a.report_json {
         let text = serde_json::to_string_pretty(&r)
-            .map_err(|e| Error::Internal(format!("report JSON: {e}")))?;
-        crate::util::write_atomic(p, text.as_bytes())?;
+            .map_err(|e| AppError::internal(format!("report JSON: {e}")))?;
+        write_atomic(p, text.as_bytes())?;
     }
     verdict(&r, stop)
 }
 
+fn mission_options(a: &FlyArgs, autopilot: Autopilot) -> MissionOptions {
+    MissionOptions {
+        finish: a.finish,
+        ..MissionOptions::for_autopilot(autopilot)
+    }
+}
+
+/// Connects, uploads and verifies the mission (`pre`, or the plan's in the
+/// vehicle's flavour), starts it and records the flight to `csv`.
+async fn fly(
+    a: &FlyArgs,
+    plan: &Plan,
+    pre: Mission,
+    cfg: &TransferConfig,
+    csv: csv::Writer<File>,
+    quiet: bool,
+) -> Result<(Stop, Recorder, Mission), AppError> {
+    let l = Link::connect(link_config(&a.link, a.autopilot)?).await?;
+    let autopilot = match a.autopilot {
+        Some(ap) => ap,
+        None => vehicle_autopilot(l.vehicle())?,
+    };
+    let mission = if autopilot == pre.autopilot {
+        pre
+    } else {
+        build_mission(plan, &mission_options(a, autopilot))?
+    };
+    let mut rx = l.subscribe();
+    send_mission(&l, &mission, cfg, true, quiet).await?;
+    let items = mission.items.len();
+    let mut rec = Recorder {
+        origin: plan.origin.clone(),
+        vehicle: l.vehicle().system_id,
+        boot0: None,
+        current: 0,
+        last_seq: u16::try_from(items.saturating_sub(1)).unwrap_or(u16::MAX),
+        samples: Vec::new(),
+        csv,
+        path: a.track.clone(),
+        last_flush: Instant::now(),
+        last_position: Instant::now(),
+        done: false,
+        log_every: (!quiet && !std::io::IsTerminal::is_terminal(&std::io::stderr()))
+            .then_some(10.0),
+        next_log: 0.0,
+        bar: flight_bar(items, quiet),
+        items,
+    };
+    rec.csv.write_record(TRACK_HEADER).map_err(|e| rec.io(e))?;
+    start_mission(&l, &mut rx, l.vehicle().flavor).await?;
+    if !quiet {
+        println!(
+            "mission started: recording the track to {}",
+            a.track.display()
+        );
+    }
+    let stop = record(&mut rx, &mut rec).await?;
+    rec.bar.finish_and_clear();
+    rec.csv.flush().map_err(|e| rec.io(e))?;
+    Ok((stop, rec, mission))
+}
+
 /// The scenario must be the plan's: same name, every planned target in it.
-fn check_scenario(plan: &Plan, sc: &Scenario) -> Result<()> {
+fn check_scenario(plan: &Plan, sc: &Scenario) -> Result<(), AppError> {
     if sc.mission.name != plan.scenario {
-        return Err(Error::BadInput(format!(
+        return Err(AppError::bad_input(format!(
             "--scenario is \"{}\", the plan was made for \"{}\"",
             sc.mission.name, plan.scenario
         )));
@@ -322,7 +288,7 @@ fn check_scenario(plan: &Plan, sc: &Scenario) -> Result<()> {
         .iter()
         .find(|t| sc.target_index(&t.name).is_none())
     {
-        return Err(Error::BadInput(format!(
+        return Err(AppError::bad_input(format!(
             "the plan senses target {} which the scenario does not have",
             t.name
         )));
@@ -336,17 +302,17 @@ fn print_report(r: &FlightReport, track: &Path, n: usize) {
 }
 
 /// The exit status of a flight.
-fn verdict(r: &FlightReport, stop: Stop) -> Result<()> {
+fn verdict(r: &FlightReport, stop: Stop) -> Result<(), AppError> {
     let short: Vec<String> = r
         .short_targets()
         .iter()
         .map(|t| format!("{} {:.2} s of {:.2} s", t.name, t.sensed_s, t.planned_s))
         .collect();
     match stop {
-        Stop::TelemetryLost => Err(Error::Link(LinkError::TelemetryLost {
+        Stop::TelemetryLost => Err(AppError::Link(LinkError::TelemetryLost {
             secs: TELEMETRY_LOST.as_secs_f64(),
         })),
-        Stop::Interrupted => Err(Error::FlightShort(format!(
+        Stop::Interrupted => Err(AppError::FlightShort(format!(
             "interrupted (Ctrl-C) after {:.1} s of the planned {:.1} s{}",
             r.flight_time_s,
             r.planned_time_s,
@@ -356,7 +322,7 @@ fn verdict(r: &FlightReport, stop: Stop) -> Result<()> {
                 format!("; less sensing time than planned: {}", short.join(", "))
             }
         ))),
-        Stop::Completed if !short.is_empty() => Err(Error::FlightShort(format!(
+        Stop::Completed if !short.is_empty() => Err(AppError::FlightShort(format!(
             "less sensing time than planned: {}",
             short.join(", ")
         ))),
@@ -365,7 +331,7 @@ fn verdict(r: &FlightReport, stop: Stop) -> Result<()> {
 }
 
 /// Requests position telemetry, arms, selects the mission mode, starts.
-async fn start_mission(l: &Link, rx: &mut Messages, flavor: Flavor) -> Result<()> {
+async fn start_mission(l: &Link, rx: &mut Messages, flavor: Flavor) -> Result<(), AppError> {
     let cc = CommandConfig::default();
     let mut ignore = |_: &MavHeader, _: &MavMessage| {};
     if let Err(e) = command_long(
@@ -411,7 +377,7 @@ async fn start_mission(l: &Link, rx: &mut Messages, flavor: Flavor) -> Result<()
 }
 
 /// Records until the last item is reached, Ctrl-C, or the telemetry stops.
-async fn record(rx: &mut Messages, rec: &mut Recorder) -> Result<Stop> {
+async fn record(rx: &mut Messages, rec: &mut Recorder) -> Result<Stop, AppError> {
     let ctrl_c = tokio::signal::ctrl_c();
     tokio::pin!(ctrl_c);
     let mut tick = tokio::time::interval(Duration::from_millis(250));

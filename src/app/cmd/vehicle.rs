@@ -1,0 +1,146 @@
+//! What the commands that talk to a vehicle share: the link and transfer
+//! settings of [`LinkOpts`] (checked before any traffic), the signing key,
+//! the mission flavour of a vehicle, and a tokio runtime per command.
+//!
+//! - `--signing-key FILE` holds the 32-byte secret itself (raw bytes, as
+//!   pymavlink and MAVProxy's `signing setup` store it).
+//! - A vehicle that requires MAVLink 2 signing and gets no key or a wrong key
+//!   never answers (it drops our frames): that is a link failure, exit 4, and
+//!   the message says that signing is the likely cause. Exit 5 is kept for a
+//!   vehicle that hears us and refuses.
+
+use std::future::Future;
+use std::path::Path;
+use std::time::Duration;
+
+use crate::app::args::LinkOpts;
+use crate::app::error::AppError;
+use crate::link::{Flavor, LinkConfig, TransferConfig, VehicleInfo};
+use crate::mission::Autopilot;
+use crate::util::read;
+
+/// The transfer timings of `opts`, checked.
+pub fn transfer_config(opts: &LinkOpts) -> Result<TransferConfig, AppError> {
+    if opts.timeout_ms == 0 || opts.item_timeout_ms == 0 {
+        return Err(AppError::bad_input(
+            "--timeout-ms and --item-timeout-ms must be > 0",
+        ));
+    }
+    Ok(TransferConfig {
+        timeout: Duration::from_millis(opts.timeout_ms),
+        item_timeout: Duration::from_millis(opts.item_timeout_ms),
+        count_retries: opts.count_retries,
+        item_retries: opts.item_retries,
+        ..TransferConfig::default()
+    })
+}
+
+/// The link config of `opts` (reads the signing key file); `autopilot` is
+/// the mission flavour when it is known before the vehicle answers.
+pub fn link_config(opts: &LinkOpts, autopilot: Option<Autopilot>) -> Result<LinkConfig, AppError> {
+    let t = opts.heartbeat_timeout;
+    if !t.is_finite() || t <= 0.0 || t > 3600.0 {
+        return Err(AppError::bad_input(format!(
+            "--heartbeat-timeout {t}: must be a number of seconds in (0, 3600]"
+        )));
+    }
+    let signing_key = match &opts.signing_key {
+        Some(p) => Some(read_signing_key(p)?),
+        None => None,
+    };
+    Ok(LinkConfig {
+        target_system: opts.target_system,
+        heartbeat_timeout: Duration::from_secs_f64(t),
+        signing_key,
+        flavor: autopilot.map(flavor_of),
+        ..LinkConfig::new(&opts.connect)
+    })
+}
+
+/// Reads a 32-byte MAVLink 2 signing key.
+pub fn read_signing_key(path: &Path) -> Result<[u8; 32], AppError> {
+    let bytes = read(path)?;
+    <[u8; 32]>::try_from(bytes.as_slice()).map_err(|_| {
+        AppError::bad_input(format!(
+            "{}: a MAVLink 2 signing key file holds exactly 32 bytes, this one has {}",
+            path.display(),
+            bytes.len()
+        ))
+    })
+}
+
+/// The link's flavour of a mission flavour.
+pub fn flavor_of(a: Autopilot) -> Flavor {
+    match a {
+        Autopilot::Ardupilot => Flavor::ArduPilot,
+        Autopilot::Px4 => Flavor::Px4,
+    }
+}
+
+/// The autopilot a vehicle's heartbeat announces, if it is one we know.
+pub fn autopilot_of(f: Flavor) -> Option<Autopilot> {
+    match f {
+        Flavor::ArduPilot => Some(Autopilot::Ardupilot),
+        Flavor::Px4 => Some(Autopilot::Px4),
+        Flavor::Generic => None,
+    }
+}
+
+/// The mission flavour of `vehicle`, or bad input (exit 2) when its
+/// heartbeat announces neither ArduPilot nor PX4.
+pub fn vehicle_autopilot(vehicle: &VehicleInfo) -> Result<Autopilot, AppError> {
+    autopilot_of(vehicle.flavor).ok_or_else(|| {
+        AppError::bad_input(format!(
+            "the vehicle announces autopilot {:?}: say which mission flavour it takes with --autopilot ardupilot|px4",
+            vehicle.autopilot
+        ))
+    })
+}
+
+/// Runs a future on a fresh single-threaded tokio runtime.
+pub fn block_on<F: Future>(f: F) -> Result<F::Output, AppError> {
+    let rt = tokio::runtime::Builder::new_current_thread()
+        .enable_all()
+        .build()
+        .map_err(|e| AppError::internal(format!("tokio runtime: {e}")))?;
+    Ok(rt.block_on(f))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn signing_key_must_be_32_bytes() {
+        let dir = tempfile::tempdir().unwrap();
+        let ok = dir.path().join("ok.key");
+        std::fs::write(&ok, [7u8; 32]).unwrap();
+        assert_eq!(read_signing_key(&ok).unwrap(), [7u8; 32]);
+        let short = dir.path().join("short.key");
+        std::fs::write(&short, [7u8; 31]).unwrap();
+        let e = read_signing_key(&short).unwrap_err();
+        assert_eq!(e.exit_code(), 2);
+        assert!(
+            e.to_string().contains("exactly 32 bytes, this one has 31"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn link_options_checked() {
+        let mut o = LinkOpts::with_url("udpout:127.0.0.1:14550");
+        assert_eq!(transfer_config(&o).unwrap(), TransferConfig::default());
+        o.heartbeat_timeout = f64::NAN;
+        assert_eq!(link_config(&o, None).unwrap_err().exit_code(), 2);
+        o.timeout_ms = 0;
+        assert_eq!(transfer_config(&o).unwrap_err().exit_code(), 2);
+    }
+
+    #[test]
+    fn flavours_map_both_ways() {
+        for a in [Autopilot::Ardupilot, Autopilot::Px4] {
+            assert_eq!(autopilot_of(flavor_of(a)), Some(a));
+        }
+        assert_eq!(autopilot_of(Flavor::Generic), None);
+    }
+}
