@@ -704,11 +704,11 @@ def test_corrupt_outgoing_fails_crc(spawn, gcs_factory):
 
 def test_corrupt_datagram_flips_byte_after_header():
     sys.path.insert(0, HERE)
-    import fake_autopilot as fa
+    from fakeap.net import corrupt_datagram
     mav = mavlink.MAVLink(_Sink(), 1, 1)
     for r in (0.0, 0.3, 0.7, 0.999):
         data = mav.heartbeat_encode(2, 3, 0, 0, 0).pack(mav)
-        bad = fa.corrupt_datagram(data, r)
+        bad = corrupt_datagram(data, r)
         assert bad != data and bad[:10] == data[:10] and len(bad) == len(data)
         p = mavlink.MAVLink(None)
         p.robust_parsing = True
