@@ -541,7 +541,7 @@ pub fn plan_baseline1(sc: &Scenario, progress: Progress) -> Result<Plan> {
                 },
             ];
             let report = SolveReport {
-                    solver_statuses: vec![msg.clone()],
+                    solver_statuses: vec![msg.to_string()],
                     notes: vec![format!(
                         "P2 failed ({msg}); the beams are the heuristic's maximum-ratio beams, the speed profile P4's on the path"
                     )],

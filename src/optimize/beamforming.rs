@@ -14,8 +14,8 @@ use std::time::Instant;
 use nalgebra::SymmetricEigen;
 use num_complex::Complex64;
 
-use crate::error::{Error, Result};
 use crate::decision::Decision;
+use crate::error::{Error, FormFailure, FractionalAlpha, Result, SolverFailure};
 use crate::model::channel::{sinr, steering_vector, user_channel};
 use crate::model::sensing::{desired_covariance, snr_scale};
 use crate::model::{horizontal_distance, CMat, CVec};
@@ -915,50 +915,51 @@ pub fn solve_p2(sc: &Scenario, init: &Decision, opts: &P2Options) -> Result<P2Re
             force_alpha,
         },
     );
-    let mut failures: Vec<String> = Vec::new();
-    let mut infeasible_exact: Option<Error> = None;
-    let mut last_err: Option<Error> = None;
+    let mut failures: Vec<FormFailure> = Vec::new();
+    // The first failure that is an infeasibility of a form with the exact
+    // rate rows, and the last other failure (indices into `failures`).
+    let mut infeasible_exact: Option<usize> = None;
+    let mut last_err: Option<usize> = None;
     for v in variants {
         // The exact rate rows only matter when the conservative form was
         // infeasible; skip them after a mere solver failure of both
         // conservative forms only if nothing was infeasible.
-        if v.sensing_rates
-            && !failures.iter().any(|f| f.contains("infeasible"))
-            && last_err.is_some()
-            && !matches!(last_err, Some(Error::Infeasible(_)))
-        {
+        let any_infeasible = failures
+            .iter()
+            .any(|f| matches!(f.error, Error::Infeasible(_)));
+        let last_not_infeasible =
+            last_err.is_some_and(|i| !matches!(failures[i].error, Error::Infeasible(_)));
+        if v.sensing_rates && !any_infeasible && last_not_infeasible {
             continue;
         }
         match solve_p2_with(sc, init, opts, v) {
             Ok(mut r) => {
-                r.notes.extend(failures);
+                r.notes.extend(failures.iter().map(ToString::to_string));
                 return Ok(r);
             }
+            Err(Error::Cancelled) => return Err(Error::Cancelled),
             Err(e) => {
-                let label = match (v.sensing_rates, v.force_alpha) {
-                    (false, false) => "P2",
-                    (false, true) => "P2 with the presolve's α = 1",
-                    (true, false) => "P2 with the sensing slots' rate rows",
-                    (true, true) => "P2 with the sensing slots' rate rows and α = 1",
-                };
-                let kind = if matches!(e, Error::Infeasible(_)) {
-                    "infeasible"
-                } else {
-                    "failed"
-                };
-                failures.push(format!("{label} {kind}: {e}"));
                 if v.sensing_rates && matches!(e, Error::Infeasible(_)) {
-                    infeasible_exact.get_or_insert(e);
+                    infeasible_exact.get_or_insert(failures.len());
                 } else {
-                    last_err = Some(e);
+                    last_err = Some(failures.len());
                 }
+                failures.push(FormFailure {
+                    sensing_rates: v.sensing_rates,
+                    force_alpha: v.force_alpha,
+                    error: e,
+                });
             }
         }
     }
-    match (infeasible_exact, last_err) {
-        (Some(e @ Error::Infeasible(_)), _) => Err(e),
-        (_, Some(Error::Solver(_))) | (_, None) => Err(Error::Solver(failures.join("; then "))),
-        (_, Some(e)) => Err(e),
+    let chosen = match (infeasible_exact, last_err) {
+        (Some(i), _) => Some(i),
+        (None, Some(i)) if !matches!(failures[i].error, Error::Solver(_)) => Some(i),
+        _ => None,
+    };
+    match chosen {
+        Some(i) => Err(failures.swap_remove(i).error),
+        None => Err(Error::Solver(SolverFailure::Forms { failures })),
     }
 }
 
@@ -1034,28 +1035,31 @@ pub fn solve_p2_with(
             })
         } else {
             let (prob, lay) = build_p2_scaled(sc, &geo, &point, opts.tau, opts.rate_scale, variant);
-            prob.solve(&what, &opts.settings).map(|sol| {
-                notes.extend(
-                    sol.attempts
-                        .iter()
-                        .map(|a| format!("{a}; solved with the next settings")),
-                );
-                RoundSolution {
-                    x: sol.x,
-                    lay,
-                    n_psd: prob.n_psd_cones(),
-                    iterations: sol.iterations,
-                    solver_seconds: sol.seconds + sol.failed_seconds,
-                }
-            })
+            prob.solve(&what, &opts.settings)
+                .map_err(Error::from)
+                .map(|sol| {
+                    notes.extend(
+                        sol.attempts
+                            .iter()
+                            .map(|a| format!("{a}; solved with the next settings")),
+                    );
+                    RoundSolution {
+                        x: sol.x,
+                        lay,
+                        n_psd: prob.n_psd_cones(),
+                        iterations: sol.iterations,
+                        solver_seconds: sol.seconds + sol.failed_seconds,
+                    }
+                })
         };
         let sol = match solved {
             Ok(sol) => sol,
-            Err(Error::Solver(msg)) if msg.contains("PrimalInfeasible") => {
+            Err(Error::Solver(f)) if f.is_primal_infeasible() => {
                 return Err(Error::Infeasible(format!(
-                    "P2 has no feasible beamformers on this trajectory ({msg}): the rate and sensing requirements cannot be met together within P_max"
+                    "P2 has no feasible beamformers on this trajectory ({f}): the rate and sensing requirements cannot be met together within P_max"
                 )))
             }
+            Err(Error::Cancelled) => return Err(Error::Cancelled),
             Err(e) if last.is_some() => {
                 // A later SCA round failed: the previous round's solution
                 // is feasible for the original problem (SCA keeps
@@ -1112,7 +1116,7 @@ pub fn solve_p2_with(
     let (x, lay, n_psd) = last.ok_or_else(|| Error::Internal("P2 ran no round".into()))?;
     // C11: a fractional α left after the last round would silently drop (or
     // keep) a sensing slot whose W̃ the SDP only partly paid for.
-    let fractional: Vec<String> = lay
+    let fractional: Vec<FractionalAlpha> = lay
         .cand
         .iter()
         .enumerate()
@@ -1120,17 +1124,18 @@ pub fn solve_p2_with(
             cs.iter()
                 .map(|c| (c.0, alpha_value(c.1, &x)))
                 .filter(|(_, a)| *a >= 1e-4 && *a <= 1.0 - 1e-4)
-                .map(move |(e, a)| {
-                    format!("slot {} target {} α = {a:.4}", slot + 1, sc.targets[e].name)
+                .map(move |(e, alpha)| FractionalAlpha {
+                    slot: slot + 1,
+                    target: sc.targets[e].name.clone(),
+                    alpha,
                 })
         })
         .collect();
     if !fractional.is_empty() {
-        return Err(Error::Solver(format!(
-            "P2: sensing indicators not binary after {} SCA round(s) ({}); the SCA start point's schedule αᵗ decides which slots the penalty drives to 1",
-            rounds.len(),
-            fractional.join(", ")
-        )));
+        return Err(Error::Solver(SolverFailure::FractionalSchedule {
+            rounds: rounds.len(),
+            fractional,
+        }));
     }
     let covariances = covariances_of(&lay, &x);
     let sensing: Vec<Option<usize>> = lay
@@ -1557,9 +1562,32 @@ mod tests {
         sc.targets.truncate(1);
         let d = hover_decision(&sc, sc.targets[0].position, 2);
         match solve_p2(&sc, &d, &P2Options::default()) {
-            Err(Error::Solver(msg)) => {
+            Err(Error::Solver(f @ SolverFailure::Forms { .. })) => {
+                let msg = f.to_string();
                 assert!(msg.contains("not binary"), "{msg}");
                 assert!(msg.contains("target t1"), "{msg}");
+                let SolverFailure::Forms { failures } = &f else {
+                    unreachable!()
+                };
+                // Some form's failure is the fractional α of t1 (the forms
+                // without the sensing slots' rate rows are infeasible here:
+                // both slots may sense, so no slot carries a rate).
+                let fractional: Vec<_> = failures
+                    .iter()
+                    .filter_map(|ff| match &ff.error {
+                        Error::Solver(SolverFailure::FractionalSchedule { fractional, .. }) => {
+                            Some(fractional)
+                        }
+                        _ => None,
+                    })
+                    .collect();
+                assert!(!fractional.is_empty(), "{failures:?}");
+                assert!(
+                    fractional
+                        .iter()
+                        .all(|f| f.iter().all(|a| a.target == "t1")),
+                    "{fractional:?}"
+                );
             }
             other => panic!("expected a non-binary α error, got {other:?}"),
         }

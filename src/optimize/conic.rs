@@ -10,7 +10,8 @@
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
 
-use crate::error::{Error, Result};
+pub use crate::error::KktSolver;
+use crate::error::{AttemptSettings, SolveStatus, SolverAttempt, SolverFailure};
 use crate::model::CMat;
 
 /// An affine expression Σ cᵢ xᵢ + constant.
@@ -354,21 +355,14 @@ pub struct ConicSolution {
     /// ∈ K (see [`ConicProblem::push`]) the Lagrangian is qᵀx − zᵀs, so a
     /// nonnegative row's z ≥ 0 is the objective's price of that row.
     pub z: Vec<f64>,
-    pub status: SolverStatus,
+    pub status: SolveStatus,
     pub objective: f64,
     pub iterations: u32,
     pub seconds: f64,
     /// Failed attempts before this solution (statuses and settings).
-    pub attempts: Vec<String>,
+    pub attempts: Vec<SolverAttempt>,
     /// Clarabel's solve time of those failed attempts, s.
     pub failed_seconds: f64,
-}
-
-/// Which sparse LDL factorisation Clarabel uses for its KKT systems.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum KktSolver {
-    Faer,
-    Qdldl,
 }
 
 /// Solver settings used throughout (measured choices, see the README).
@@ -430,11 +424,13 @@ impl SolveSettings {
         ]
     }
 
-    fn describe(&self) -> String {
-        format!(
-            "{:?} LDL, tolerance {:e}, step fraction {}",
-            self.kkt, self.tolerance, self.max_step_fraction
-        )
+    /// What an attempt with these settings records.
+    pub fn attempt_settings(&self) -> AttemptSettings {
+        AttemptSettings {
+            kkt: self.kkt,
+            tolerance: self.tolerance,
+            max_step_fraction: self.max_step_fraction,
+        }
     }
 }
 
@@ -546,12 +542,17 @@ impl ConicProblem {
             .count()
     }
 
-    /// Solves with Clarabel. Any status but Solved is an [`Error::Solver`]
-    /// naming it (and `what`), never a silently used iterate. With
+    /// Solves with Clarabel. Any status but Solved is a
+    /// [`SolverFailure::Status`] naming it (and `what`), never a silently
+    /// used iterate. With
     /// `settings.fallback`, a failed solve that is not an infeasibility
     /// certificate is retried with [`SolveSettings::fallbacks`]; the failed
     /// attempts are listed in [`ConicSolution::attempts`] (and in the error).
-    pub fn solve(&self, what: &str, settings: &SolveSettings) -> Result<ConicSolution> {
+    pub fn solve(
+        &self,
+        what: &str,
+        settings: &SolveSettings,
+    ) -> Result<ConicSolution, SolverFailure> {
         let mut attempts = Vec::new();
         let mut failed_seconds = 0.0;
         let mut variants = vec![settings.clone()];
@@ -560,72 +561,29 @@ impl ConicProblem {
         }
         for v in &variants {
             let mut sol = self.solve_any(v)?;
-            if sol.status == SolverStatus::Solved {
+            if sol.status == SolveStatus::Solved {
                 sol.attempts = attempts;
                 sol.failed_seconds = failed_seconds;
                 return Ok(sol);
             }
             failed_seconds += sol.seconds;
-            attempts.push(format!(
-                "{what}: Clarabel ended with status {:?} after {} iterations ({:.2} s; {})",
-                sol.status,
-                sol.iterations,
-                sol.seconds,
-                v.describe()
-            ));
-            if matches!(
-                sol.status,
-                SolverStatus::PrimalInfeasible | SolverStatus::DualInfeasible
-            ) {
+            attempts.push(SolverAttempt {
+                what: what.to_string(),
+                status: sol.status,
+                iterations: sol.iterations,
+                seconds: sol.seconds,
+                settings: v.attempt_settings(),
+            });
+            if sol.status.is_certificate() {
                 break;
             }
         }
-        Err(Error::Solver(attempts.join("; then ")))
-    }
-
-    /// Prints the range of |A| and |b| per cone kind (debugging scaling).
-    fn print_stats(&self) {
-        let mut row_cone = Vec::with_capacity(self.b.len());
-        for c in &self.cones {
-            let (name, dim) = match c {
-                SupportedConeT::ZeroConeT(d) => ("zero", *d),
-                SupportedConeT::NonnegativeConeT(d) => ("nonneg", *d),
-                SupportedConeT::SecondOrderConeT(d) => ("soc", *d),
-                SupportedConeT::ExponentialConeT() => ("exp", 3),
-                SupportedConeT::PowerConeT(_) => ("pow", 3),
-                SupportedConeT::PSDTriangleConeT(d) => ("psd", d * (d + 1) / 2),
-                _ => ("other", 0),
-            };
-            row_cone.extend(std::iter::repeat_n(name, dim));
-        }
-        let mut stats: std::collections::BTreeMap<&str, (f64, f64, f64)> = Default::default();
-        for (k, &r) in self.rows_i.iter().enumerate() {
-            let v = self.rows_v[k].abs();
-            let e = stats
-                .entry(row_cone[r])
-                .or_insert((f64::INFINITY, 0.0, 0.0));
-            e.0 = e.0.min(v);
-            e.1 = e.1.max(v);
-        }
-        for (r, b) in self.b.iter().enumerate() {
-            let e = stats
-                .entry(row_cone[r])
-                .or_insert((f64::INFINITY, 0.0, 0.0));
-            e.2 = e.2.max(b.abs());
-        }
-        for (k, (lo, hi, b)) in stats {
-            eprintln!("cone {k}: |A| in [{lo:.3e}, {hi:.3e}], max |b| {b:.3e}");
-        }
-        let qmax = self.q.iter().fold(0.0f64, |a, v| a.max(v.abs()));
-        eprintln!("max |q| {qmax:.3e}");
+        Err(SolverFailure::Status { attempts })
     }
 
     /// Solves and returns whatever status Clarabel reached.
-    pub fn solve_any(&self, settings: &SolveSettings) -> Result<ConicSolution> {
+    pub fn solve_any(&self, settings: &SolveSettings) -> Result<ConicSolution, SolverFailure> {
         single_threaded_blas();
-        if std::env::var_os("ISAC_CLARABEL_VERBOSE").is_some() {
-            self.print_stats();
-        }
         let n = self.n_vars;
         let m = self.b.len();
         let a = CscMatrix::new_from_triplets(
@@ -648,7 +606,7 @@ impl ConicProblem {
         let t = settings.tolerance;
         let s = DefaultSettings {
             max_step_fraction: settings.max_step_fraction,
-            verbose: settings.verbose || std::env::var_os("ISAC_CLARABEL_VERBOSE").is_some(),
+            verbose: settings.verbose,
             max_iter: settings.max_iter,
             tol_gap_abs: t,
             tol_gap_rel: t,
@@ -663,20 +621,42 @@ impl ConicProblem {
             presolve_enable: true,
             ..DefaultSettings::default()
         };
-        let mut solver = DefaultSolver::new(&p, &self.q, &a, &self.b, &self.cones, s)
-            .map_err(|e| Error::Solver(format!("problem data rejected by Clarabel: {e:?}")))?;
+        let mut solver =
+            DefaultSolver::new(&p, &self.q, &a, &self.b, &self.cones, s).map_err(|e| {
+                SolverFailure::DataRejected {
+                    reason: format!("{e:?}"),
+                }
+            })?;
         solver.solve();
         let sol = &solver.solution;
         Ok(ConicSolution {
             x: sol.x.clone(),
             z: sol.z.clone(),
-            status: sol.status,
+            status: status_of(sol.status),
             objective: sol.obj_val,
             iterations: sol.iterations,
             seconds: sol.solve_time,
             attempts: Vec::new(),
             failed_seconds: 0.0,
         })
+    }
+}
+
+/// Clarabel's status as this crate's [`SolveStatus`].
+pub fn status_of(s: SolverStatus) -> SolveStatus {
+    match s {
+        SolverStatus::Solved => SolveStatus::Solved,
+        SolverStatus::AlmostSolved => SolveStatus::AlmostSolved,
+        SolverStatus::PrimalInfeasible => SolveStatus::PrimalInfeasible,
+        SolverStatus::DualInfeasible => SolveStatus::DualInfeasible,
+        SolverStatus::AlmostPrimalInfeasible => SolveStatus::AlmostPrimalInfeasible,
+        SolverStatus::AlmostDualInfeasible => SolveStatus::AlmostDualInfeasible,
+        SolverStatus::MaxIterations => SolveStatus::MaxIterations,
+        SolverStatus::MaxTime => SolveStatus::MaxTime,
+        SolverStatus::NumericalError => SolveStatus::NumericalError,
+        SolverStatus::InsufficientProgress => SolveStatus::InsufficientProgress,
+        SolverStatus::CallbackTerminated => SolveStatus::CallbackTerminated,
+        SolverStatus::Unsolved => SolveStatus::Unsolved,
     }
 }
 

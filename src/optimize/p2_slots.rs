@@ -33,7 +33,7 @@ use std::time::Instant;
 
 use rayon::prelude::*;
 
-use crate::error::{Error, Result};
+use crate::error::{Error, Result, SolverFailure};
 use crate::model::CMat;
 use crate::optimize::beamforming::{
     aux_scales, c2c_sum_block, c2c_target, p2_frame, push_sensing_rows, push_slot, Geometry,
@@ -450,10 +450,10 @@ pub fn solve_round_by_slots(
         }
         if iterations >= opts.max_iterations {
             if slack_used {
-                return Err(Error::Solver(format!(
-                    "P2 (slot decomposition): no feasible master after {iterations} iterations (rate shortfall {:?})",
-                    master.slack
-                )));
+                return Err(Error::Solver(SolverFailure::NoConvergence {
+                    iterations,
+                    shortfall_nats: master.slack,
+                }));
             }
             notes.push(format!(
                 "P2 slot decomposition stopped at its limit of {iterations} iterations with relative gap {}; its feasible solution is used",

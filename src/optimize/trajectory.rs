@@ -604,7 +604,7 @@ pub fn solve_p4(sc: &Scenario, d: &Decision, obj: f64, opts: &P4Options) -> Resu
         let sol = prob.solve("P4", &opts.settings);
         let solver_seconds = sol.as_ref().map_or(0.0, |s| s.seconds + s.failed_seconds);
         let (cand_obj, note) = match sol {
-            Err(e) => (None, format!("{e}")),
+            Err(e) => (None, crate::error::Error::Solver(e).to_string()),
             Ok(sol) => {
                 let cand = decision_of(sc, &cur, &vars, &sol.x);
                 match finish_plan(sc, "p4", &cand) {
