@@ -121,7 +121,8 @@ fn main() {
                 let reps = (reps / case.reps_div).max(1);
                 let mut times = Vec::with_capacity(reps);
                 rt.block_on(async {
-                    let link = Link::connect(LinkConfig::new(fake.url())).await.unwrap();
+                    let address = fake.url().parse().unwrap();
+                    let link = Link::connect(LinkConfig::new(address)).await.unwrap();
                     for _ in 0..reps {
                         let t0 = Instant::now();
                         upload_and_verify(&link, items, &case.cfg)

@@ -8,6 +8,7 @@ use clap::{Parser, Subcommand, ValueEnum};
 
 use crate::error::{Error, Result};
 use crate::evaluate::{evaluate, Evaluation};
+use crate::link::LinkAddress;
 use crate::mission::{
     build_mission, export, export_all, load_mission, Autopilot, ExportFormat, Finish,
     MissionOptions,
@@ -78,8 +79,8 @@ pub enum Command {
         plots: bool,
         /// Upload and verify the plan's mission to the vehicle at this MAVLink URL
         /// (default link settings; use `upload` for signing and timings).
-        #[arg(long, value_name = "URL")]
-        upload: Option<String>,
+        #[arg(long, value_name = "URL", value_parser = clap::value_parser!(LinkAddress))]
+        upload: Option<LinkAddress>,
     },
     /// Write a plan's mission as a QGroundControl .plan, a QGC WPL 110 file,
     /// or the MISSION_ITEM_INT items as JSON.
@@ -195,7 +196,7 @@ pub fn run(cli: &Cli) -> Result<()> {
             export.as_deref(),
             *autopilot,
             *plots,
-            upload.as_deref(),
+            upload.as_ref(),
             cli.quiet,
         ),
         Command::Export {
@@ -306,7 +307,7 @@ fn plan(
     export: Option<&Path>,
     autopilot: Autopilot,
     plots: bool,
-    upload: Option<&str>,
+    upload: Option<&LinkAddress>,
     quiet: bool,
 ) -> Result<()> {
     let sc = Scenario::from_path(scenario)?;
@@ -376,8 +377,8 @@ fn plan(
             }
         }
     }
-    if let Some(url) = upload {
-        crate::cmd_link::upload_plan(&plan, autopilot, url, quiet)?;
+    if let Some(address) = upload {
+        crate::cmd_link::upload_plan(&plan, autopilot, address, quiet)?;
     }
     Ok(())
 }

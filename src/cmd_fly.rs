@@ -41,8 +41,8 @@ use mavlink::MavHeader;
 use crate::cmd_link::{block_on, send_mission, LinkOpts};
 use crate::error::{Error, Result};
 use crate::flight::{report, FlightEnd, FlightReport, ReportConfig, TrackSample};
-use crate::link::command::{auto_mission_mode_params, command_long, CommandConfig, Messages};
-use crate::link::{Flavor, Link, LinkError};
+use crate::link::command::{auto_mission_mode_params, command_long, CommandConfig};
+use crate::link::{Link, LinkError, Messages};
 use crate::mission::geodesy::e7_to_deg;
 use crate::mission::{build_mission, wgs84_to_enu, Autopilot, Finish, MissionOptions};
 use crate::plan::Plan;
@@ -230,9 +230,8 @@ pub fn fly_cmd(a: &FlyArgs, quiet: bool) -> Result<()> {
         let autopilot = match a.autopilot {
             Some(ap) => ap,
             None => match l.vehicle().flavor {
-                Flavor::ArduPilot => Autopilot::Ardupilot,
-                Flavor::Px4 => Autopilot::Px4,
-                Flavor::Generic => {
+                Some(ap) => ap,
+                None => {
                     return Err(Error::BadInput(format!(
                         "the vehicle announces autopilot {:?}: say which mission flavour it takes with --autopilot ardupilot|px4",
                         l.vehicle().autopilot
@@ -365,7 +364,7 @@ fn verdict(r: &FlightReport, stop: Stop) -> Result<()> {
 }
 
 /// Requests position telemetry, arms, selects the mission mode, starts.
-async fn start_mission(l: &Link, rx: &mut Messages, flavor: Flavor) -> Result<()> {
+async fn start_mission(l: &Link, rx: &mut Messages, flavor: Option<Autopilot>) -> Result<()> {
     let cc = CommandConfig::default();
     let mut ignore = |_: &MavHeader, _: &MavMessage| {};
     if let Err(e) = command_long(

@@ -29,8 +29,9 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
 use crate::error::{Error, Result};
 use crate::link::{
-    clear_mission, download_mission_with_progress, upload_and_verify_with_progress,
-    upload_mission_with_progress, Flavor, Link, LinkConfig, Operation, Progress, TransferConfig,
+    clear_mission, download_mission_with_progress, flavor_of, upload_and_verify_with_progress,
+    upload_mission_with_progress, Link, LinkAddress, LinkConfig, Operation, Progress,
+    TransferConfig,
 };
 use crate::mission::{
     build_mission, item_has_position, load_mission, read_mission_json, Autopilot, Finish, Mission,
@@ -44,8 +45,8 @@ use crate::scenario::Origin;
 pub struct LinkOpts {
     /// The vehicle's MAVLink URL: udpout:HOST:PORT (we send to it),
     /// udpin:HOST:PORT (we bind, it sends to us) or tcpout:HOST:PORT.
-    #[arg(long, value_name = "URL")]
-    pub connect: String,
+    #[arg(long, value_name = "URL", value_parser = clap::value_parser!(LinkAddress))]
+    pub connect: LinkAddress,
     /// MAVLink 2 signing: a file holding the 32-byte secret key. Every outgoing
     /// message is signed; unsigned or wrongly signed incoming ones are dropped.
     #[arg(long, value_name = "FILE")]
@@ -72,10 +73,10 @@ pub struct LinkOpts {
 }
 
 impl LinkOpts {
-    /// The defaults, for `url` (what `plan --upload URL` uses).
-    pub fn with_url(url: &str) -> LinkOpts {
+    /// The defaults, for `address` (what `plan --upload URL` uses).
+    pub fn with_address(address: LinkAddress) -> LinkOpts {
         LinkOpts {
-            connect: url.to_string(),
+            connect: address,
             signing_key: None,
             target_system: None,
             heartbeat_timeout: 5.0,
@@ -118,8 +119,8 @@ impl LinkOpts {
             target_system: self.target_system,
             heartbeat_timeout: Duration::from_secs_f64(t),
             signing_key,
-            flavor: autopilot.map(flavor_of),
-            ..LinkConfig::new(&self.connect)
+            flavor: autopilot,
+            ..LinkConfig::new(self.connect.clone())
         })
     }
 }
@@ -137,22 +138,6 @@ pub fn read_signing_key(path: &Path) -> Result<[u8; 32]> {
             bytes.len()
         ))
     })
-}
-
-fn flavor_of(a: Autopilot) -> Flavor {
-    match a {
-        Autopilot::Ardupilot => Flavor::ArduPilot,
-        Autopilot::Px4 => Flavor::Px4,
-    }
-}
-
-/// The autopilot a vehicle's heartbeat announces, if it is one we know.
-fn autopilot_of(f: Flavor) -> Option<Autopilot> {
-    match f {
-        Flavor::ArduPilot => Some(Autopilot::Ardupilot),
-        Flavor::Px4 => Some(Autopilot::Px4),
-        Flavor::Generic => None,
-    }
 }
 
 /// Runs a future on a fresh single-threaded tokio runtime.
@@ -236,7 +221,7 @@ pub fn upload_cmd(
         let mission = match pre {
             Some(m) => m,
             None => {
-                let a = autopilot_of(l.vehicle().flavor).ok_or_else(|| {
+                let a = l.vehicle().flavor.ok_or_else(|| {
                     Error::BadInput(format!(
                         "the vehicle announces autopilot {:?}: say which mission flavour it takes with --autopilot ardupilot|px4",
                         l.vehicle().autopilot
@@ -250,8 +235,13 @@ pub fn upload_cmd(
 }
 
 /// `plan ... --upload URL`: uploads and verifies `plan` with default link settings.
-pub fn upload_plan(plan: &Plan, autopilot: Autopilot, url: &str, quiet: bool) -> Result<()> {
-    let opts = LinkOpts::with_url(url);
+pub fn upload_plan(
+    plan: &Plan,
+    autopilot: Autopilot,
+    address: &LinkAddress,
+    quiet: bool,
+) -> Result<()> {
+    let opts = LinkOpts::with_address(address.clone());
     let cfg = opts.transfer_config()?;
     let mission = build_mission(plan, &MissionOptions::for_autopilot(autopilot))?;
     block_on(async {
@@ -293,8 +283,7 @@ pub async fn send_mission(
     quiet: bool,
 ) -> Result<()> {
     let v = l.vehicle().clone();
-    let announced = Flavor::from_autopilot(v.autopilot);
-    if announced != Flavor::Generic && announced != flavor_of(mission.autopilot) {
+    if flavor_of(v.autopilot).is_some_and(|a| a != mission.autopilot) {
         tracing::warn!(
             "the vehicle announces {:?} but the mission is for {}",
             v.autopilot,
@@ -325,7 +314,7 @@ pub async fn send_mission(
         },
     ) = &result
     {
-        if l.vehicle().flavor == Flavor::ArduPilot {
+        if l.vehicle().flavor == Some(Autopilot::Ardupilot) {
             // ArduPilot writes items as they arrive (PX4 keeps the old mission
             // until the final ACK): say so next to the error.
             eprintln!(
@@ -342,7 +331,7 @@ pub async fn send_mission(
             mission.autopilot,
             v.system_id,
             v.component_id,
-            l.url(),
+            l.address(),
             up.elapsed.as_secs_f64(),
             up.stats.sent,
             up.stats.resends,
@@ -373,13 +362,13 @@ pub fn download_cmd(
     let cfg = link.transfer_config()?;
     block_on(async {
         let l = Link::connect(link.link_config(autopilot)?).await?;
-        let flavor = autopilot.or_else(|| autopilot_of(l.vehicle().flavor));
+        let flavor = autopilot.or(l.vehicle().flavor);
         let mut bars = Bars::new(quiet);
         let r = download_mission_with_progress(&l, &cfg, &mut |p| bars.update(p)).await;
         bars.finish();
         let r = r?;
         let autopilot = flavor.unwrap_or(Autopilot::Px4);
-        let file = downloaded_file(&r.items, autopilot, l.url());
+        let file = downloaded_file(&r.items, autopilot, l.address().as_str());
         let mut text = serde_json::to_string_pretty(&file)
             .map_err(|e| Error::Internal(format!("mission JSON: {e}")))?;
         text.push('\n');
@@ -537,7 +526,7 @@ mod tests {
 
     #[test]
     fn link_options_checked() {
-        let mut o = LinkOpts::with_url("udpout:127.0.0.1:14550");
+        let mut o = LinkOpts::with_address("udpout:127.0.0.1:14550".parse().unwrap());
         assert_eq!(o.transfer_config().unwrap(), TransferConfig::default());
         o.heartbeat_timeout = f64::NAN;
         assert_eq!(o.link_config(None).unwrap_err().exit_code(), 2);

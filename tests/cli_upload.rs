@@ -503,6 +503,40 @@ fn download_writes_the_vehicles_mission_and_clear_empties_it() {
 }
 
 #[test]
+fn plan_with_a_bad_upload_url_exits_2_before_planning() {
+    // The URL is checked when the command line is parsed: no solve (minutes
+    // for the proposed scheme), no --out directory content, exit 2 at once.
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let scenario = common::root().join("missions/paper-fig3.toml");
+    let o = run_bin(
+        &[
+            "plan",
+            scenario.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--upload",
+            "bogus://x",
+        ],
+        LIMIT,
+    );
+    assert_eq!(o.code, 2, "{}", o.stderr);
+    assert!(
+        o.elapsed < Duration::from_secs(3),
+        "took {:?}: the URL must be rejected before planning",
+        o.elapsed
+    );
+    assert!(
+        o.stderr
+            .contains("bad link URL \"bogus://x\": unsupported scheme \"bogus\""),
+        "{}",
+        o.stderr
+    );
+    assert!(!out.join("plan.json").exists());
+    assert!(!out.exists(), "nothing was written");
+}
+
+#[test]
 fn plan_with_upload_plans_and_uploads_in_one_go() {
     let fake = Fake::start(&["--flavor", "px4"]);
     let dir = tempfile::tempdir().unwrap();

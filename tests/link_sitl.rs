@@ -14,10 +14,11 @@ use std::time::{Duration, Instant};
 use common::{free_udp_port, key_file, Fake, HOME_LAT, HOME_LON};
 use isac_planner::link::{
     clear_mission, download_mission, upload_and_verify, upload_and_verify_with_progress,
-    upload_mission, Flavor, Link, LinkConfig, LinkError, MissionResult, Operation, TransferConfig,
+    upload_mission, Link, LinkAddress, LinkConfig, LinkError, Operation, TransferConfig,
     TransferError,
 };
-use isac_planner::mission::MissionItem;
+use isac_planner::mission::{Autopilot, MissionItem};
+use mavlink::dialects::ardupilotmega::MavMissionResult;
 
 /// Tight timings so the suite stays fast: 300 ms per message, more retries.
 fn fast() -> TransferConfig {
@@ -33,10 +34,16 @@ fn fast() -> TransferConfig {
 /// The fake's own re-request timer, tightened to match.
 const FAKE_FAST: [&str; 4] = ["--request-timeout", "0.1", "--request-retries", "60"];
 
+/// The address of a URL the tests know to be well formed.
+fn addr(url: &str) -> LinkAddress {
+    url.parse()
+        .unwrap_or_else(|e| panic!("{url} does not parse: {e}"))
+}
+
 fn link_cfg(url: &str) -> LinkConfig {
     LinkConfig {
         heartbeat_timeout: Duration::from_secs(5),
-        ..LinkConfig::new(url)
+        ..LinkConfig::new(addr(url))
     }
 }
 
@@ -66,12 +73,12 @@ fn mk(seq: u16, frame: u8, command: u16, p: [f32; 4], x: i32, y: i32, z: f32) ->
 
 /// A mission of `n` items the fake accepts on both flavours: (ArduPilot: a home
 /// placeholder,) takeoff, waypoints with a speed change in between, RTL.
-fn mission(n: usize, flavor: Flavor) -> Vec<MissionItem> {
+fn mission(n: usize, flavor: Autopilot) -> Vec<MissionItem> {
     assert!(n >= 4);
     let lat0 = (HOME_LAT * 1e7) as i32;
     let lon0 = (HOME_LON * 1e7) as i32;
     let mut v = Vec::with_capacity(n);
-    if flavor == Flavor::ArduPilot {
+    if flavor == Autopilot::Ardupilot {
         v.push(mk(0, 0, 16, [0.0; 4], lat0, lon0, 280.0));
     }
     let s = v.len() as u16;
@@ -107,7 +114,7 @@ fn mission(n: usize, flavor: Flavor) -> Vec<MissionItem> {
 }
 
 /// The fake stored exactly `items` (ArduPilot: its own home as item 0).
-fn assert_stored(fake: &Fake, items: &[MissionItem], flavor: Flavor) {
+fn assert_stored(fake: &Fake, items: &[MissionItem], flavor: Autopilot) {
     let doc = fake.store();
     let stored = fake.stored_items();
     assert_eq!(
@@ -118,7 +125,7 @@ fn assert_stored(fake: &Fake, items: &[MissionItem], flavor: Flavor) {
     );
     assert_eq!(stored.len(), items.len());
     for (i, (s, w)) in stored.iter().zip(items).enumerate() {
-        if i == 0 && flavor == Flavor::ArduPilot {
+        if i == 0 && flavor == Autopilot::Ardupilot {
             assert_eq!(
                 (s.frame, s.command),
                 (0, 16),
@@ -135,9 +142,9 @@ fn assert_stored(fake: &Fake, items: &[MissionItem], flavor: Flavor) {
 }
 
 /// The fake's stored mission is empty (PX4) or just home (ArduPilot).
-fn assert_stored_empty(fake: &Fake, flavor: Flavor) {
+fn assert_stored_empty(fake: &Fake, flavor: Autopilot) {
     let doc = fake.store();
-    let want = u64::from(flavor == Flavor::ArduPilot);
+    let want = u64::from(flavor == Autopilot::Ardupilot);
     assert_eq!(
         doc["count"].as_u64(),
         Some(want),
@@ -147,19 +154,16 @@ fn assert_stored_empty(fake: &Fake, flavor: Flavor) {
     assert_eq!(doc["uploads_completed"].as_u64(), Some(0));
 }
 
-fn flavor_arg(f: Flavor) -> &'static str {
-    match f {
-        Flavor::ArduPilot => "ardupilot",
-        _ => "px4",
-    }
+fn flavor_arg(f: Autopilot) -> &'static str {
+    f.as_str()
 }
 
-const BOTH: [Flavor; 2] = [Flavor::ArduPilot, Flavor::Px4];
+const BOTH: [Autopilot; 2] = [Autopilot::Ardupilot, Autopilot::Px4];
 
 /// Upload + verify `n` items through a fake started with `extra` args; asserts
 /// on our report and on the store. Returns the elapsed time.
 async fn upload_verify_case(
-    flavor: Flavor,
+    flavor: Autopilot,
     n: usize,
     extra: &[&str],
     cfg: &TransferConfig,
@@ -168,7 +172,7 @@ async fn upload_verify_case(
     args.extend_from_slice(extra);
     let fake = Fake::start(&args);
     let link = connect(&fake.url()).await;
-    assert_eq!(link.vehicle().flavor, flavor);
+    assert_eq!(link.vehicle().flavor, Some(flavor));
     assert_eq!(
         (link.vehicle().system_id, link.vehicle().component_id),
         (1, 1)
@@ -182,10 +186,10 @@ async fn upload_verify_case(
     let elapsed = t0.elapsed();
     assert_eq!(report.upload.items, n);
     assert_eq!(report.download.items.len(), n);
-    assert_eq!(report.home_skipped, flavor == Flavor::ArduPilot);
+    assert_eq!(report.home_skipped, flavor == Autopilot::Ardupilot);
     assert_eq!(
         report.compared,
-        n - usize::from(flavor == Flavor::ArduPilot)
+        n - usize::from(flavor == Autopilot::Ardupilot)
     );
     // Progress went up to n for both phases.
     for op in [Operation::Upload, Operation::VerifyDownload] {
@@ -214,7 +218,11 @@ async fn upload_verify_download_clear_both_flavours() {
             .unwrap();
         assert_eq!(
             report.compared,
-            if flavor == Flavor::ArduPilot { 11 } else { 12 }
+            if flavor == Autopilot::Ardupilot {
+                11
+            } else {
+                12
+            }
         );
         assert_eq!(report.upload.stats.resends, 0, "clean link: nothing resent");
         assert_stored(&fake, &items, flavor);
@@ -232,12 +240,12 @@ async fn upload_verify_download_clear_both_flavours() {
         assert_eq!(doc["clears"].as_u64(), Some(1));
         assert_eq!(
             doc["count"].as_u64(),
-            Some(u64::from(flavor == Flavor::ArduPilot))
+            Some(u64::from(flavor == Autopilot::Ardupilot))
         );
         let dl = download_mission(&link, &TransferConfig::default())
             .await
             .unwrap();
-        assert_eq!(dl.items.len(), usize::from(flavor == Flavor::ArduPilot));
+        assert_eq!(dl.items.len(), usize::from(flavor == Autopilot::Ardupilot));
     }
 }
 
@@ -260,7 +268,7 @@ async fn upload_twice_replaces_the_mission() {
 
 #[tokio::test]
 async fn loss_30_percent_both_flavours() {
-    for (flavor, seed) in [(Flavor::ArduPilot, "1"), (Flavor::Px4, "2")] {
+    for (flavor, seed) in [(Autopilot::Ardupilot, "1"), (Autopilot::Px4, "2")] {
         let mut args = vec!["--drop", "0.3", "--seed", seed];
         args.extend_from_slice(&FAKE_FAST);
         upload_verify_case(flavor, 40, &args, &fast()).await;
@@ -269,7 +277,7 @@ async fn loss_30_percent_both_flavours() {
 
 #[tokio::test]
 async fn duplicates_and_reorder_both_flavours() {
-    for (flavor, seed) in [(Flavor::ArduPilot, "3"), (Flavor::Px4, "4")] {
+    for (flavor, seed) in [(Autopilot::Ardupilot, "3"), (Autopilot::Px4, "4")] {
         let mut args = vec![
             "--duplicate",
             "0.3",
@@ -287,7 +295,7 @@ async fn duplicates_and_reorder_both_flavours() {
 
 #[tokio::test]
 async fn corruption_and_delay_both_flavours() {
-    for (flavor, seed) in [(Flavor::ArduPilot, "5"), (Flavor::Px4, "6")] {
+    for (flavor, seed) in [(Autopilot::Ardupilot, "5"), (Autopilot::Px4, "6")] {
         let mut args = vec!["--corrupt", "0.2", "--delay-ms", "40", "--seed", seed];
         args.extend_from_slice(&FAKE_FAST);
         upload_verify_case(flavor, 25, &args, &fast()).await;
@@ -329,7 +337,7 @@ async fn silent_vehicle_is_a_link_error() {
     let url = format!("udpout:127.0.0.1:{port}");
     let cfg = LinkConfig {
         heartbeat_timeout: Duration::from_millis(1500),
-        ..LinkConfig::new(&url)
+        ..LinkConfig::new(addr(&url))
     };
     let t0 = Instant::now();
     let e = Link::connect(cfg).await.unwrap_err();
@@ -357,7 +365,7 @@ async fn vehicle_that_stops_answering_times_out() {
         ..fast()
     };
     let t0 = Instant::now();
-    let e = upload_mission(&link, &mission(5, Flavor::Px4), &cfg)
+    let e = upload_mission(&link, &mission(5, Autopilot::Px4), &cfg)
         .await
         .unwrap_err();
     eprintln!("{e}");
@@ -379,12 +387,22 @@ async fn vehicle_that_stops_answering_times_out() {
 
 #[tokio::test]
 async fn bad_url_is_bad_input() {
+    // A URL of the wrong form is rejected when it is parsed, before any socket.
     for url in ["udp:127.0.0.1:14550", "udpout:127.0.0.1", "nonsense"] {
-        let e = Link::connect(LinkConfig::new(url)).await.unwrap_err();
+        let e = LinkError::from(url.parse::<LinkAddress>().unwrap_err());
         eprintln!("{e}");
         assert!(matches!(e, LinkError::BadUrl { .. }), "{url}: {e}");
+        assert!(e.to_string().contains("bad link URL"), "{e}");
         assert_eq!(e.exit_code(), 2);
     }
+    // A well-formed one that names an address this machine cannot bind
+    // (TEST-NET-3, not local) fails when connecting, as bad input too.
+    let e = Link::connect(LinkConfig::new(addr("udpin:203.0.113.7:14550")))
+        .await
+        .unwrap_err();
+    eprintln!("{e}");
+    assert!(matches!(e, LinkError::BadUrl { .. }), "{e}");
+    assert_eq!(e.exit_code(), 2);
 }
 
 #[tokio::test]
@@ -401,7 +419,7 @@ async fn nack_no_space_both_flavours() {
                 op: Operation::Upload,
                 source:
                     TransferError::Rejected {
-                        result: MissionResult::NoSpace,
+                        result: MavMissionResult::MAV_MISSION_NO_SPACE,
                     },
             } => {}
             other => panic!("{flavor:?}: {other}"),
@@ -431,7 +449,7 @@ async fn nack_unsupported_command() {
                 &e,
                 LinkError::Rejected {
                     source: TransferError::Rejected {
-                        result: MissionResult::Unsupported
+                        result: MavMissionResult::MAV_MISSION_UNSUPPORTED
                     },
                     ..
                 }
@@ -480,14 +498,14 @@ async fn signing_required_without_key_fails() {
     let fake = Fake::start(&["--require-signing", &kf]);
     let cfg = LinkConfig {
         heartbeat_timeout: Duration::from_millis(1500),
-        ..LinkConfig::new(fake.url())
+        ..LinkConfig::new(addr(&fake.url()))
     };
     let e = Link::connect(cfg).await.unwrap_err();
     eprintln!("{e}");
     assert!(matches!(e, LinkError::NoHeartbeat { .. }), "{e}");
     assert!(e.to_string().contains("signing"), "{e}");
     assert_eq!(e.exit_code(), 4);
-    assert_stored_empty(&fake, Flavor::ArduPilot);
+    assert_stored_empty(&fake, Autopilot::Ardupilot);
 }
 
 #[tokio::test]
@@ -502,27 +520,27 @@ async fn signing_with_wrong_key_fails() {
     let cfg = LinkConfig {
         signing_key: Some(wrong),
         heartbeat_timeout: Duration::from_millis(2500),
-        ..LinkConfig::new(format!("udpin:127.0.0.1:{port}"))
+        ..LinkConfig::new(addr(&format!("udpin:127.0.0.1:{port}")))
     };
     let e = Link::connect(cfg).await.unwrap_err();
     eprintln!("{e}");
     assert!(matches!(e, LinkError::NoHeartbeat { .. }), "{e}");
     assert!(e.to_string().contains("is the signing key right?"), "{e}");
     assert_eq!(e.exit_code(), 4);
-    assert_stored_empty(&fake, Flavor::Px4);
+    assert_stored_empty(&fake, Autopilot::Px4);
 
     // We send first with the wrong key: the fake rejects everything.
     let fake = Fake::start(&["--require-signing", &kf]);
     let cfg = LinkConfig {
         signing_key: Some(wrong),
         heartbeat_timeout: Duration::from_millis(1500),
-        ..LinkConfig::new(fake.url())
+        ..LinkConfig::new(addr(&fake.url()))
     };
     let e = Link::connect(cfg).await.unwrap_err();
     eprintln!("{e}");
     assert!(matches!(e, LinkError::NoHeartbeat { .. }), "{e}");
     assert!(e.to_string().contains("signing"), "{e}");
-    assert_stored_empty(&fake, Flavor::ArduPilot);
+    assert_stored_empty(&fake, Autopilot::Ardupilot);
 }
 
 #[tokio::test]

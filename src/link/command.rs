@@ -9,15 +9,18 @@
 use std::time::Duration;
 
 use mavlink::dialects::ardupilotmega::{
-    MavCmd, MavMessage, MavModeFlag, MavResult, COMMAND_LONG_DATA,
+    CopterMode, MavCmd, MavMessage, MavModeFlag, MavResult, COMMAND_LONG_DATA,
 };
 use mavlink::MavHeader;
-use tokio::sync::mpsc;
 
-use super::{Flavor, Link, LinkError};
+use crate::link::connection::Link;
+use crate::link::error::LinkError;
+use crate::link::operation::Operation;
+use crate::link::telemetry::Messages;
+use crate::mission::Autopilot;
 
-/// ArduPilot Copter's custom mode number of AUTO.
-pub const ARDUPILOT_COPTER_AUTO: f32 = 3.0;
+/// ArduPilot Copter's custom mode number of AUTO (`COPTER_MODE_AUTO`, 3).
+pub const ARDUPILOT_COPTER_AUTO: f32 = CopterMode::COPTER_MODE_AUTO as u32 as f32;
 /// PX4's main mode AUTO (`PX4_CUSTOM_MAIN_MODE_AUTO`).
 pub const PX4_MAIN_MODE_AUTO: f32 = 4.0;
 /// PX4's AUTO sub mode MISSION (`PX4_CUSTOM_SUB_MODE_AUTO_MISSION`).
@@ -40,9 +43,6 @@ impl Default for CommandConfig {
         }
     }
 }
-
-/// The receiver of [`Link::subscribe`]: the vehicle's non-mission messages.
-pub type Messages = mpsc::Receiver<(MavHeader, MavMessage)>;
 
 /// Sends `command` with `params` (param1..7) and waits for its accepted
 /// `COMMAND_ACK`. Other messages arriving meanwhile are handed to `other`.
@@ -79,8 +79,8 @@ pub async fn command_long(
                 Err(_) => break, // resend
                 Ok(None) => {
                     return Err(LinkError::Closed {
-                        url: link.url().to_string(),
-                        op: super::Operation::Command,
+                        url: link.address().to_string(),
+                        op: Operation::Command,
                     })
                 }
                 Ok(Some(x)) => x,
@@ -115,12 +115,12 @@ pub async fn command_long(
 /// The `MAV_CMD_DO_SET_MODE` params that select the mission-executing mode:
 /// ArduPilot Copter AUTO (custom mode 3), PX4 AUTO.MISSION (main 4, sub 4);
 /// param1 = `MAV_MODE_FLAG_CUSTOM_MODE_ENABLED`. A vehicle that is neither
-/// (GENERIC) is sent the PX4 form, which MAVSDK-based autopilots understand.
-pub fn auto_mission_mode_params(flavor: Flavor) -> [f32; 7] {
+/// (`None`, generic) is sent the PX4 form, which MAVSDK-based autopilots understand.
+pub fn auto_mission_mode_params(flavor: Option<Autopilot>) -> [f32; 7] {
     let custom = f32::from(MavModeFlag::MAV_MODE_FLAG_CUSTOM_MODE_ENABLED.bits());
     match flavor {
-        Flavor::ArduPilot => [custom, ARDUPILOT_COPTER_AUTO, 0.0, 0.0, 0.0, 0.0, 0.0],
-        Flavor::Px4 | Flavor::Generic => [
+        Some(Autopilot::Ardupilot) => [custom, ARDUPILOT_COPTER_AUTO, 0.0, 0.0, 0.0, 0.0, 0.0],
+        Some(Autopilot::Px4) | None => [
             custom,
             PX4_MAIN_MODE_AUTO,
             PX4_SUB_MODE_AUTO_MISSION,
@@ -140,9 +140,13 @@ mod tests {
     fn auto_mode_params() {
         // MAV_MODE_FLAG_CUSTOM_MODE_ENABLED = 1; ArduPilot AUTO = 3; PX4 AUTO = 4, MISSION = 4.
         assert_eq!(
-            auto_mission_mode_params(Flavor::ArduPilot)[..3],
+            auto_mission_mode_params(Some(Autopilot::Ardupilot))[..3],
             [1.0, 3.0, 0.0]
         );
-        assert_eq!(auto_mission_mode_params(Flavor::Px4)[..3], [1.0, 4.0, 4.0]);
+        assert_eq!(
+            auto_mission_mode_params(Some(Autopilot::Px4))[..3],
+            [1.0, 4.0, 4.0]
+        );
+        assert_eq!(auto_mission_mode_params(None)[..3], [1.0, 4.0, 4.0]);
     }
 }

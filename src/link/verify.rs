@@ -1,7 +1,56 @@
-//! Comparing an uploaded mission with the one read back from the vehicle.
+//! Upload with verification: [`upload_and_verify`] uploads, downloads the
+//! mission again and compares it item by item ([`compare_missions`]).
 
-use super::LinkError;
-use crate::mission::MissionItem;
+use crate::link::connection::Link;
+use crate::link::driver::{
+    download_as, no_progress, upload_mission_with_progress, DownloadReport, UploadReport,
+};
+use crate::link::error::LinkError;
+use crate::link::operation::{Operation, Progress};
+use crate::link::transfer::TransferConfig;
+use crate::mission::{Autopilot, MissionItem};
+
+/// What an upload followed by a verification download did.
+#[derive(Debug, Clone, PartialEq)]
+pub struct VerifyReport {
+    /// The upload.
+    pub upload: UploadReport,
+    /// The verification download.
+    pub download: DownloadReport,
+    /// Items compared (all, or all but the home item 0 on ArduPilot).
+    pub compared: usize,
+    /// Whether item 0 was left out as ArduPilot's home.
+    pub home_skipped: bool,
+}
+
+/// Uploads, downloads again and compares item by item ([`MissionItem::same_as`]);
+/// on ArduPilot item 0 (home, which the vehicle rewrites) is not compared.
+pub async fn upload_and_verify(
+    link: &Link,
+    items: &[MissionItem],
+    cfg: &TransferConfig,
+) -> Result<VerifyReport, LinkError> {
+    upload_and_verify_with_progress(link, items, cfg, &mut no_progress).await
+}
+
+/// [`upload_and_verify`] reporting progress (upload, then verification download).
+pub async fn upload_and_verify_with_progress(
+    link: &Link,
+    items: &[MissionItem],
+    cfg: &TransferConfig,
+    progress: &mut (dyn FnMut(Progress) + Send),
+) -> Result<VerifyReport, LinkError> {
+    let upload = upload_mission_with_progress(link, items, cfg, progress).await?;
+    let download = download_as(link, cfg, Operation::VerifyDownload, progress).await?;
+    let home_skipped = link.vehicle().flavor == Some(Autopilot::Ardupilot) && !items.is_empty();
+    let compared = compare_missions(items, &download.items, home_skipped)?;
+    Ok(VerifyReport {
+        upload,
+        download,
+        compared,
+        home_skipped,
+    })
+}
 
 fn f32_text(v: f32) -> String {
     if v.is_nan() {
@@ -183,6 +232,13 @@ mod tests {
             }
         ));
         assert_eq!(e.exit_code(), 5);
+    }
+
+    /// The future must be `Send` (the binary may run it on any runtime).
+    #[allow(dead_code)]
+    fn future_is_send(link: &Link, items: &[MissionItem], cfg: &TransferConfig) {
+        fn send<T: Send>(_: T) {}
+        send(upload_and_verify(link, items, cfg));
     }
 
     #[test]

@@ -1,0 +1,297 @@
+//! The download machine: `MISSION_REQUEST_LIST`, `MISSION_COUNT`, pull every
+//! item, acknowledge.
+
+// The deprecated MISSION_ITEM is accepted on purpose (legacy vehicles).
+#![allow(deprecated)]
+
+use std::time::Duration;
+
+use mavlink::dialects::ardupilotmega::{
+    MavMessage, MavMissionResult, MavMissionType, MISSION_ACK_DATA, MISSION_COUNT_DATA,
+    MISSION_REQUEST_INT_DATA, MISSION_REQUEST_LIST_DATA,
+};
+use mavlink::MavHeader;
+
+use super::timer::TickAction;
+use super::{msg_name, Core, Transfer, TransferConfig, TransferError, TransferStats, Waiting};
+use crate::link::codec::{item_from_float, item_from_int};
+use crate::mission::MissionItem;
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum DownloadPhase {
+    NotStarted,
+    Listing,
+    Items,
+    Done,
+}
+
+/// Downloads the mission: `MISSION_REQUEST_LIST`, `MISSION_COUNT`, pull every item.
+#[derive(Debug, Clone)]
+pub struct Download {
+    core: Core,
+    phase: DownloadPhase,
+    items: Vec<Option<MissionItem>>,
+    count: usize,
+    received: usize,
+    /// The missing item currently requested.
+    current: u16,
+    outcome: Option<Result<Vec<MissionItem>, TransferError>>,
+}
+
+impl Download {
+    /// Prepares the download of the target's flight mission.
+    pub fn new(target_system: u8, target_component: u8, cfg: TransferConfig) -> Self {
+        Self {
+            core: Core::new(target_system, target_component, cfg),
+            phase: DownloadPhase::NotStarted,
+            items: Vec::new(),
+            count: 0,
+            received: 0,
+            current: 0,
+            outcome: None,
+        }
+    }
+
+    fn list_message(&self) -> MavMessage {
+        MavMessage::MISSION_REQUEST_LIST(MISSION_REQUEST_LIST_DATA {
+            target_system: self.core.target_system,
+            target_component: self.core.target_component,
+            mission_type: MavMissionType::MAV_MISSION_TYPE_MISSION,
+        })
+    }
+
+    fn request_message(&self, seq: u16) -> MavMessage {
+        MavMessage::MISSION_REQUEST_INT(MISSION_REQUEST_INT_DATA {
+            seq,
+            target_system: self.core.target_system,
+            target_component: self.core.target_component,
+            mission_type: MavMissionType::MAV_MISSION_TYPE_MISSION,
+        })
+    }
+
+    /// First missing item at or after `from`, wrapping around.
+    fn next_missing(&self, from: usize) -> Option<usize> {
+        let n = self.items.len();
+        (from..n)
+            .chain(0..from.min(n))
+            .find(|&i| self.items[i].is_none())
+    }
+
+    fn fail(&mut self, e: TransferError) {
+        tracing::debug!("mission download failed: {e}");
+        self.phase = DownloadPhase::Done;
+        self.outcome = Some(Err(e));
+    }
+
+    fn finish(&mut self) -> Vec<MavMessage> {
+        self.phase = DownloadPhase::Done;
+        let items = std::mem::take(&mut self.items)
+            .into_iter()
+            .flatten()
+            .collect();
+        self.outcome = Some(Ok(items));
+        self.core
+            .out(vec![self.core.ack(MavMissionResult::MAV_MISSION_ACCEPTED)])
+    }
+
+    fn on_count(&mut self, d: &MISSION_COUNT_DATA, now: Duration) -> Vec<MavMessage> {
+        if !self.core.relevant(d.target_system, d.mission_type) {
+            return Vec::new();
+        }
+        match self.phase {
+            DownloadPhase::Listing => {}
+            DownloadPhase::Items
+                if self.received == 0 && usize::from(d.count) != self.items.len() =>
+            {
+                tracing::debug!(
+                    "download: count changed to {} before any item arrived",
+                    d.count
+                );
+            }
+            _ => {
+                self.core.stats.duplicates += 1;
+                return Vec::new();
+            }
+        }
+        self.items = vec![None; usize::from(d.count)];
+        self.count = usize::from(d.count);
+        self.received = 0;
+        self.current = 0;
+        if d.count == 0 {
+            return self.finish();
+        }
+        self.phase = DownloadPhase::Items;
+        self.core.progress(now, self.core.cfg.item_timeout);
+        let msg = self.request_message(0);
+        self.core.out(vec![msg])
+    }
+
+    fn on_item(
+        &mut self,
+        item: MissionItem,
+        target_system: u8,
+        mission_type: MavMissionType,
+        legacy: bool,
+        now: Duration,
+    ) -> Vec<MavMessage> {
+        if !self.core.relevant(target_system, mission_type) {
+            return Vec::new();
+        }
+        if self.phase != DownloadPhase::Items {
+            self.core.stats.ignored += 1;
+            return Vec::new();
+        }
+        if legacy {
+            self.core.stats.legacy += 1;
+        }
+        let seq = usize::from(item.seq);
+        if seq >= self.items.len() {
+            tracing::debug!(
+                "download: ignoring item {seq} beyond the count {}",
+                self.items.len()
+            );
+            self.core.stats.ignored += 1;
+            return Vec::new();
+        }
+        if self.items[seq].is_some() {
+            self.core.stats.duplicates += 1;
+            return Vec::new();
+        }
+        self.items[seq] = Some(item);
+        self.received += 1;
+        self.core.progress(now, self.core.cfg.item_timeout);
+        if self.received == self.items.len() {
+            return self.finish();
+        }
+        if self.items[usize::from(self.current)].is_none() {
+            // An unsolicited item arrived; the one requested is still on its way.
+            return Vec::new();
+        }
+        let next = self
+            .next_missing(usize::from(self.current) + 1)
+            .unwrap_or(0);
+        self.current = next as u16;
+        let msg = self.request_message(self.current);
+        self.core.out(vec![msg])
+    }
+
+    fn on_ack(&mut self, d: &MISSION_ACK_DATA) -> Vec<MavMessage> {
+        if !self.core.relevant(d.target_system, d.mission_type) {
+            return Vec::new();
+        }
+        match d.mavtype {
+            MavMissionResult::MAV_MISSION_ACCEPTED
+            | MavMissionResult::MAV_MISSION_INVALID_SEQUENCE => {
+                self.core.stats.stray_acks += 1;
+            }
+            result => self.fail(TransferError::Rejected { result }),
+        }
+        Vec::new()
+    }
+}
+
+impl Transfer for Download {
+    type Output = Vec<MissionItem>;
+
+    fn start(&mut self, now: Duration) -> Vec<MavMessage> {
+        if self.phase != DownloadPhase::NotStarted {
+            return Vec::new();
+        }
+        self.phase = DownloadPhase::Listing;
+        self.core.progress(now, self.core.cfg.timeout);
+        let msg = self.list_message();
+        self.core.out(vec![msg])
+    }
+
+    fn on_message(
+        &mut self,
+        header: &MavHeader,
+        msg: &MavMessage,
+        now: Duration,
+    ) -> Vec<MavMessage> {
+        if matches!(self.phase, DownloadPhase::NotStarted | DownloadPhase::Done) {
+            return Vec::new();
+        }
+        let mission_msg = matches!(
+            msg,
+            MavMessage::MISSION_COUNT(_)
+                | MavMessage::MISSION_ITEM_INT(_)
+                | MavMessage::MISSION_ITEM(_)
+                | MavMessage::MISSION_ACK(_)
+        );
+        if !mission_msg || !self.core.is_from_target(header) {
+            return Vec::new();
+        }
+        match msg {
+            MavMessage::MISSION_COUNT(d) => self.on_count(d, now),
+            MavMessage::MISSION_ITEM_INT(d) => self.on_item(
+                item_from_int(d),
+                d.target_system,
+                d.mission_type,
+                false,
+                now,
+            ),
+            MavMessage::MISSION_ITEM(d) => self.on_item(
+                item_from_float(d),
+                d.target_system,
+                d.mission_type,
+                true,
+                now,
+            ),
+            MavMessage::MISSION_ACK(d) => self.on_ack(d),
+            _ => Vec::new(),
+        }
+    }
+
+    fn on_tick(&mut self, now: Duration) -> Vec<MavMessage> {
+        let (interval, retries) = match self.phase {
+            DownloadPhase::Listing => (self.core.cfg.timeout, self.core.cfg.count_retries),
+            DownloadPhase::Items => (self.core.cfg.item_timeout, self.core.cfg.item_retries),
+            DownloadPhase::NotStarted | DownloadPhase::Done => return Vec::new(),
+        };
+        match self.core.tick(now, interval, retries) {
+            TickAction::Nothing => Vec::new(),
+            TickAction::Resend => {
+                let msg = if self.phase == DownloadPhase::Listing {
+                    self.list_message()
+                } else {
+                    self.request_message(self.current)
+                };
+                tracing::debug!("download: timeout, resending {}", msg_name(&msg));
+                self.core.out(vec![msg])
+            }
+            TickAction::GiveUp => {
+                let waiting_for = if self.phase == DownloadPhase::Listing {
+                    Waiting::Count
+                } else {
+                    Waiting::Item { seq: self.current }
+                };
+                let e = self.core.timeout(waiting_for, now);
+                self.fail(e);
+                self.core.out(vec![self
+                    .core
+                    .ack(MavMissionResult::MAV_MISSION_OPERATION_CANCELLED)])
+            }
+        }
+    }
+
+    fn outcome(&self) -> Option<&Result<Vec<MissionItem>, TransferError>> {
+        self.outcome.as_ref()
+    }
+
+    fn take_outcome(&mut self) -> Option<Result<Vec<MissionItem>, TransferError>> {
+        self.outcome.take()
+    }
+
+    fn progress(&self) -> (usize, usize) {
+        (self.received, self.count)
+    }
+
+    fn stats(&self) -> TransferStats {
+        self.core.stats
+    }
+
+    fn heard_from_target(&self) -> bool {
+        self.core.heard
+    }
+}
