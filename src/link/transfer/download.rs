@@ -90,8 +90,8 @@ impl Download {
             .flatten()
             .collect();
         self.outcome = Some(Ok(items));
-        self.core
-            .out(vec![self.core.ack(MavMissionResult::MAV_MISSION_ACCEPTED)])
+        let ack = self.core.ack(MavMissionResult::MAV_MISSION_ACCEPTED);
+        self.core.out(vec![ack])
     }
 
     fn on_count(&mut self, d: &MISSION_COUNT_DATA, now: Duration) -> Vec<MavMessage> {
@@ -268,9 +268,10 @@ impl Transfer for Download {
                 };
                 let e = self.core.timeout(waiting_for, now);
                 self.fail(e);
-                self.core.out(vec![self
+                let ack = self
                     .core
-                    .ack(MavMissionResult::MAV_MISSION_OPERATION_CANCELLED)])
+                    .ack(MavMissionResult::MAV_MISSION_OPERATION_CANCELLED);
+                self.core.out(vec![ack])
             }
         }
     }

@@ -140,9 +140,10 @@ impl Upload {
         let count = self.count();
         if seq >= count {
             self.fail(TransferError::RequestOutOfRange { seq, count });
-            return self.core.out(vec![self
+            let ack = self
                 .core
-                .ack(MavMissionResult::MAV_MISSION_INVALID_SEQUENCE)]);
+                .ack(MavMissionResult::MAV_MISSION_INVALID_SEQUENCE);
+            return self.core.out(vec![ack]);
         }
         let i = usize::from(seq);
         if self.requested[i] {
@@ -253,9 +254,10 @@ impl Transfer for Upload {
             TickAction::GiveUp => {
                 let e = self.core.timeout(self.waiting_for(), now);
                 self.fail(e);
-                self.core.out(vec![self
+                let ack = self
                     .core
-                    .ack(MavMissionResult::MAV_MISSION_OPERATION_CANCELLED)])
+                    .ack(MavMissionResult::MAV_MISSION_OPERATION_CANCELLED);
+                self.core.out(vec![ack])
             }
         }
     }
