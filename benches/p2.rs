@@ -10,7 +10,8 @@
 use std::path::Path;
 use std::time::Instant;
 
-use isac_planner::optimize::beamforming::{geometry, solve_p2, P2Options, P2Result};
+use isac_planner::observe::Silent;
+use isac_planner::optimize::p2::{geometry, solve_p2, P2Options, P2Result};
 use isac_planner::optimize::heuristic::{heuristic_decision, Via};
 use isac_planner::scenario::Scenario;
 
@@ -47,7 +48,7 @@ fn run(name: &str, repeats: usize) -> bool {
     let mut runs: Vec<(f64, P2Result)> = Vec::with_capacity(repeats);
     for rep in 0..repeats {
         let t = Instant::now();
-        let res = solve_p2(&sc, &init, &P2Options::default());
+        let res = solve_p2(&sc, &init, &P2Options::default(), &Silent);
         let wall = t.elapsed().as_secs_f64();
         match res {
             Ok(r) => {

@@ -66,6 +66,18 @@ pub enum Event {
         /// Wall time of the round, s.
         seconds: f64,
     },
+    /// One master/pricing iteration of P2's slot decomposition (the
+    /// Dantzig–Wolfe solve of one SCA round of a long mission).
+    SlotIteration {
+        /// The iteration within the round, from 1.
+        iteration: usize,
+        /// (upper − lower bound)/upper of the round's transmit power, when
+        /// every slot's pricing solve succeeded.
+        relative_gap: Option<f64>,
+        /// The elastic slack the master still needs on the rate rows (C2c),
+        /// nats over the mission (0 once the columns meet every rate).
+        rate_slack_nats: f64,
+    },
     /// One trust-region step of P4.
     P4Step {
         /// The step, from 1.

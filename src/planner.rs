@@ -12,7 +12,7 @@ use crate::model::horizontal_distance;
 use crate::model::power::min_power_speed;
 use crate::model::power::propulsion_power;
 use crate::optimize::arcs::lengthen;
-use crate::optimize::beamforming::{solve_p2, P2Options, P2Result};
+use crate::optimize::p2::{solve_p2, P2Options, P2Result};
 use crate::optimize::heuristic::{
     decision_of_trajectory, heuristic_decision, heuristic_path, heuristic_trajectory,
     heuristic_trajectory_with, shortest_order, Choice, Trajectory, Via,
@@ -88,7 +88,7 @@ pub fn plan_heuristic(sc: &Scenario, progress: Progress) -> Result<Plan> {
         "heuristic trajectory, maximum-ratio beams: {:.4} W",
         mrt.average_power_w
     ));
-    let p2 = solve_p2(sc, &d, &P2Options::default())?;
+    let p2 = solve_p2(sc, &d, &P2Options::default(), &crate::observe::Silent)?;
     let mut iterations = vec![Iteration {
         objective_w: mrt.average_power_w,
         seconds: t0.elapsed().as_secs_f64(),
@@ -174,7 +174,7 @@ pub fn alternating_optimisation(
             min_gain_w: 1e-6 * *best_obj,
             ..P2Options::default()
         };
-        let r = solve_p2(sc, d, &p2_opts)?;
+        let r = solve_p2(sc, d, &p2_opts, &crate::observe::Silent)?;
         add_solver_seconds(report, p2_solver_seconds(&r));
         let (plan, ev) = finish_plan(sc, label, &r.decision)?;
         let ok = ev.feasible() && plan.average_power_w <= *best_obj;
@@ -239,6 +239,7 @@ pub fn alternating_optimisation(
                 max_rounds: 1,
                 ..P2Options::default()
             },
+            &crate::observe::Silent,
         )
         .map_err(|e| tracing::debug!("roomy P2 failed: {e}"))
         .ok()

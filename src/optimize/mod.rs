@@ -3,10 +3,10 @@
 //! and the baselines' pieces (arcs, zero-forcing).
 
 pub mod arcs;
-pub mod beamforming;
 pub mod conic;
 pub mod heuristic;
-pub mod p2_slots;
+pub mod p2;
+pub mod termination;
 pub mod trajectory;
 pub mod zero_forcing;
 

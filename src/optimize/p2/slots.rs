@@ -31,19 +31,19 @@
 
 use std::time::Instant;
 
+use num_complex::Complex64;
 use rayon::prelude::*;
 
 use crate::error::{Error, Result, SolverFailure};
 use crate::model::CMat;
-use crate::optimize::beamforming::{
-    aux_scales, c2c_sum_block, c2c_target, p2_frame, push_sensing_rows, push_slot, Geometry,
-    Layout, P2Frame, P2Variant, ScaPoint, SlotVars,
+use crate::observe::{checkpoint, Event, Observer};
+use crate::optimize::conic::{nonneg_block, zero_block, Affine, ConicProblem, HermVar};
+use crate::optimize::p2::blocks::{aux_scales, c2c_sum_block};
+use crate::optimize::p2::geometry::Geometry;
+use crate::optimize::p2::layout::{
+    c2c_target, push_sensing_rows, push_slot, Layout, P2Frame, RoundData, SlotVars,
 };
-use crate::optimize::conic::{
-    nonneg_block, zero_block, Affine, ConicProblem, HermVar, SolveSettings,
-};
-use crate::scenario::Scenario;
-use num_complex::Complex64;
+use crate::optimize::p2::point::ScaPoint;
 
 /// Options of the slot decomposition.
 #[derive(Debug, Clone)]
@@ -68,8 +68,11 @@ impl Default for SlotOptions {
 /// slot's range, from 0), its share of the objective and its rates (nats).
 #[derive(Debug, Clone)]
 pub struct Column {
+    /// The slot's variables (its range, from 0).
     pub x: Vec<f64>,
+    /// Its share of the objective (objective units).
     pub cost: f64,
+    /// Its rates r_k[n], nats.
     pub r: Vec<f64>,
 }
 
@@ -84,7 +87,9 @@ impl Column {
 /// round's solution, or the initial plan's beams), and the previous prices.
 #[derive(Debug, Clone)]
 pub struct SlotWarmStart {
+    /// W_k[n] per slot and user, W.
     pub covariances: Vec<Vec<CMat>>,
+    /// The previous round's rate prices λ_k (None in round 1).
     pub lambda: Option<Vec<f64>>,
 }
 
@@ -93,8 +98,11 @@ pub struct SlotWarmStart {
 pub struct SlotRound {
     /// The solution in the joint problem's layout.
     pub x: Vec<f64>,
+    /// The joint problem's layout.
     pub lay: Layout,
+    /// PSD cones of the joint problem (for reports).
     pub n_psd_cones: usize,
+    /// The last master's rate prices λ_k.
     pub lambda: Vec<f64>,
     /// Master/pricing iterations.
     pub iterations: usize,
@@ -108,6 +116,7 @@ pub struct SlotRound {
     /// (upper − lower)/|upper| at the end (None if a pricing solve failed
     /// in the last iteration, so no lower bound is known).
     pub rel_gap: Option<f64>,
+    /// Pricing failures and an iteration limit, for the result's notes.
     pub notes: Vec<String>,
 }
 
@@ -126,25 +135,17 @@ pub fn slot_cost(sv: &SlotVars, fr: &P2Frame, slot: usize, x: &[f64]) -> f64 {
 
 /// Pricing: min cost_n − Σ_k λ_k r_k[n] over slot n's P2 blocks (objective
 /// multiplied by N for Clarabel, which sees O(1) numbers then).
-#[allow(clippy::too_many_arguments)]
-pub fn price_slot(
-    sc: &Scenario,
-    geo: &Geometry,
-    point: &ScaPoint,
-    fr: &P2Frame,
-    slot: usize,
-    lambda: &[f64],
-    settings: &SolveSettings,
-) -> Result<Priced> {
+pub fn price_slot(rd: &RoundData, slot: usize, lambda: &[f64]) -> Result<Priced> {
+    let fr = rd.frame;
     let mut p = ConicProblem::new();
-    let sv = push_slot(&mut p, sc, geo, point, fr, slot);
+    let sv = push_slot(&mut p, rd.sc, rd.geo, rd.point, fr, slot);
     for (&r, l) in sv.r.iter().zip(lambda) {
         p.q[r] -= l;
     }
     for q in p.q.iter_mut() {
         *q *= fr.n as f64;
     }
-    let sol = p.solve(&format!("P2 slot {} pricing", slot + 1), settings)?;
+    let sol = p.solve(&format!("P2 slot {} pricing", slot + 1), rd.settings)?;
     let col = Column {
         cost: slot_cost(&sv, fr, slot, &sol.x),
         r: sv.r.iter().map(|&i| sol.x[i]).collect(),
@@ -228,44 +229,22 @@ struct Master {
     seconds: f64,
 }
 
-/// Solves the restricted master over the given columns.
-#[allow(clippy::too_many_arguments)]
+/// Solves the restricted master over the given columns: the core slots'
+/// full blocks, each communication slot's convex combination of columns,
+/// and C2c's rate rows with the elastic slack at price `penalty`.
 fn solve_master(
-    sc: &Scenario,
-    geo: &Geometry,
-    point: &ScaPoint,
-    fr: &P2Frame,
+    rd: &RoundData,
     core: &[usize],
     columns: &[Vec<Column>],
-    rate_scale: f64,
     penalty: f64,
-    settings: &SolveSettings,
 ) -> Result<Master> {
+    let (sc, fr) = (rd.sc, rd.frame);
     let mut p = ConicProblem::new();
     let core_vars: Vec<SlotVars> = core
         .iter()
-        .map(|&slot| push_slot(&mut p, sc, geo, point, fr, slot))
+        .map(|&slot| push_slot(&mut p, sc, rd.geo, rd.point, fr, slot))
         .collect();
-    let mut theta = Vec::with_capacity(columns.len());
-    for cols in columns {
-        let ids: Vec<usize> = cols
-            .iter()
-            .map(|c| {
-                let t = p.add_vars(1);
-                p.add_cost(&Affine::var(t, 1.0), c.cost);
-                t
-            })
-            .collect();
-        p.push(nonneg_block(
-            ids.iter().map(|&t| Affine::var(t, 1.0)).collect(),
-        ));
-        let mut sum = Affine::constant(-1.0);
-        for &t in &ids {
-            sum = sum.plus_var(t, 1.0);
-        }
-        p.push(zero_block(vec![sum]));
-        theta.push(ids);
-    }
+    let theta = push_convex_combinations(&mut p, columns);
     let k = sc.k();
     let slack0 = p.add_vars(k);
     p.add_cost(
@@ -284,7 +263,7 @@ fn solve_master(
             .iter()
             .filter_map(|sv| sv.r.get(kk).copied())
             .collect();
-        let mut block = c2c_sum_block(&r, fr.n, c2c_target(sc, kk, rate_scale));
+        let mut block = c2c_sum_block(&r, fr.n, c2c_target(sc, kk, rd.rate_scale));
         let mut e = std::mem::take(&mut block.slacks[0]).plus_var(slack0 + kk, 1.0);
         for (cols, ids) in columns.iter().zip(&theta) {
             for (c, &t) in cols.iter().zip(ids) {
@@ -296,7 +275,7 @@ fn solve_master(
         p.push(block);
     }
     push_sensing_rows(&mut p, sc, &core_vars.iter().collect::<Vec<_>>());
-    let sol = p.solve("P2 master", settings)?;
+    let sol = p.solve("P2 master", rd.settings)?;
     let transmit = core
         .iter()
         .zip(&core_vars)
@@ -319,116 +298,127 @@ fn solve_master(
     })
 }
 
-/// One SCA round of P2 by slot decomposition (see the module doc).
-#[allow(clippy::too_many_arguments)]
-pub fn solve_round_by_slots(
-    sc: &Scenario,
-    geo: &Geometry,
-    point: &ScaPoint,
-    tau: Option<f64>,
-    rate_scale: f64,
-    variant: P2Variant,
-    settings: &SolveSettings,
-    opts: &SlotOptions,
-    start: &SlotWarmStart,
-) -> Result<SlotRound> {
-    let fr = p2_frame(sc, geo, tau, variant);
-    // The joint layout, for writing the solution back (and its size).
-    let mut joint = ConicProblem::new();
-    let all: Vec<SlotVars> = (0..fr.n)
-        .map(|slot| push_slot(&mut joint, sc, geo, point, &fr, slot))
-        .collect();
-    let n_psd = joint.n_psd_cones();
-    let n_vars = joint.n_vars;
-    drop(joint);
-    let (core, comm) = split_slots(geo);
-    let mut notes = Vec::new();
-    let mut solver_iterations = 0u32;
-    let mut solver_seconds = 0.0;
-    // Elastic slack's price: ten times the largest marginal price of a nat
-    // (see price_scale), raised fourfold after every master that still
-    // leans on the slack (at most MAX_ESCALATIONS times).
-    let mut penalty = 10.0 * price_scale(geo, point, &fr, &comm);
-    let mut columns: Vec<Vec<Column>> = comm
-        .iter()
-        .map(|&slot| {
-            vec![column_of_covariances(
-                &all[slot],
-                &fr,
-                point,
-                slot,
-                &start.covariances[slot],
-            )]
-        })
-        .collect();
-    let price_all = |lambda: &[f64]| -> (Vec<Result<Priced>>, f64) {
-        let t = Instant::now();
-        let res: Vec<_> = comm
-            .par_iter()
-            .map(|&slot| price_slot(sc, geo, point, &fr, slot, lambda, settings))
+/// Per communication slot, the weights θ_{n,j} ≥ 0 with Σ_j θ_{n,j} = 1 of
+/// its columns, each costing its column's share of the objective.
+fn push_convex_combinations(p: &mut ConicProblem, columns: &[Vec<Column>]) -> Vec<Vec<usize>> {
+    let mut theta = Vec::with_capacity(columns.len());
+    for cols in columns {
+        let ids: Vec<usize> = cols
+            .iter()
+            .map(|c| {
+                let t = p.add_vars(1);
+                p.add_cost(&Affine::var(t, 1.0), c.cost);
+                t
+            })
             .collect();
-        let summed: f64 = res.iter().flatten().map(|r| r.2).sum();
-        let wall = t.elapsed().as_secs_f64().min(summed);
-        (res, wall)
-    };
-    // Columns at the previous round's prices.
-    if let Some(lambda) = &start.lambda {
-        let (priced, wall) = price_all(lambda);
-        solver_seconds += wall;
-        for (cols, res) in columns.iter_mut().zip(priced) {
-            match res {
-                Ok((c, it, _)) => {
-                    solver_iterations += it;
+        p.push(nonneg_block(
+            ids.iter().map(|&t| Affine::var(t, 1.0)).collect(),
+        ));
+        let mut sum = Affine::constant(-1.0);
+        for &t in &ids {
+            sum = sum.plus_var(t, 1.0);
+        }
+        p.push(zero_block(vec![sum]));
+        theta.push(ids);
+    }
+    theta
+}
+
+/// What a round's master and pricing solves add up to.
+#[derive(Debug, Default)]
+struct Tally {
+    notes: Vec<String>,
+    solver_iterations: u32,
+    solver_seconds: f64,
+}
+
+/// Prices every communication slot at `lambda`, in parallel; the wall
+/// time of the batch, capped by its summed solve times (see
+/// [`SlotRound::solver_seconds`]).
+fn price_all(rd: &RoundData, comm: &[usize], lambda: &[f64]) -> (Vec<Result<Priced>>, f64) {
+    let t = Instant::now();
+    let res: Vec<_> = comm
+        .par_iter()
+        .map(|&slot| price_slot(rd, slot, lambda))
+        .collect();
+    let summed: f64 = res.iter().flatten().map(|r| r.2).sum();
+    let wall = t.elapsed().as_secs_f64().min(summed);
+    (res, wall)
+}
+
+/// Adds the columns of one pricing batch: every column with `lambda` None
+/// (the previous round's prices), else only those with a negative reduced
+/// cost. Returns Σ rc (≤ 0) and whether every slot was priced.
+fn add_columns(
+    columns: &mut [Vec<Column>],
+    priced: Vec<Result<Priced>>,
+    lambda: Option<&[f64]>,
+    tally: &mut Tally,
+) -> (f64, bool) {
+    let mut rc_sum = 0.0;
+    let mut priced_all = true;
+    for (cols, res) in columns.iter_mut().zip(priced) {
+        match res {
+            Ok((c, it, _)) => {
+                tally.solver_iterations += it;
+                let Some(lambda) = lambda else {
+                    cols.push(c);
+                    continue;
+                };
+                let best = cols
+                    .iter()
+                    .map(|c| c.value(lambda))
+                    .fold(f64::INFINITY, f64::min);
+                let rc = c.value(lambda) - best;
+                if rc < 0.0 {
+                    rc_sum += rc;
                     cols.push(c);
                 }
-                Err(e) => notes.push(format!("{e}; slot skipped in this pricing")),
+            }
+            Err(e) => {
+                priced_all = false;
+                tally
+                    .notes
+                    .push(format!("{e}; slot skipped in this pricing"));
             }
         }
     }
+    (rc_sum, priced_all)
+}
+
+/// The master/pricing iterations of one round until the bounds meet (or
+/// the limit): the last master, the iterations run and the last gap.
+fn iterate(
+    rd: &RoundData,
+    core: &[usize],
+    comm: &[usize],
+    columns: &mut [Vec<Column>],
+    opts: &SlotOptions,
+    tally: &mut Tally,
+    observer: &dyn Observer,
+) -> Result<(Master, usize, Option<f64>)> {
+    // Elastic slack's price: ten times the largest marginal price of a nat
+    // (see price_scale), raised fourfold after every master that still
+    // leans on the slack (at most MAX_ESCALATIONS times).
+    let mut penalty = 10.0 * price_scale(rd.geo, rd.point, rd.frame, comm);
     let mut escalations = 0;
     let mut iterations = 0;
-    let mut last_gap;
-    let master = loop {
+    loop {
+        checkpoint(observer)?;
         iterations += 1;
-        let master = solve_master(
-            sc, geo, point, &fr, &core, &columns, rate_scale, penalty, settings,
-        )?;
-        solver_iterations += master.iterations;
-        solver_seconds += master.seconds;
-        let (priced, wall) = price_all(&master.lambda);
-        solver_seconds += wall;
-        let mut rc_sum = 0.0;
-        let mut priced_all = true;
-        for (cols, res) in columns.iter_mut().zip(priced) {
-            match res {
-                Ok((c, it, _)) => {
-                    solver_iterations += it;
-                    let best = cols
-                        .iter()
-                        .map(|c| c.value(&master.lambda))
-                        .fold(f64::INFINITY, f64::min);
-                    let rc = c.value(&master.lambda) - best;
-                    if rc < 0.0 {
-                        rc_sum += rc;
-                        cols.push(c);
-                    }
-                }
-                Err(e) => {
-                    priced_all = false;
-                    notes.push(format!("{e}; slot skipped in this pricing"));
-                }
-            }
-        }
+        let master = solve_master(rd, core, columns, penalty)?;
+        tally.solver_iterations += master.iterations;
+        tally.solver_seconds += master.seconds;
+        let (priced, wall) = price_all(rd, comm, &master.lambda);
+        tally.solver_seconds += wall;
+        let (rc_sum, priced_all) = add_columns(columns, priced, Some(&master.lambda), tally);
         let scale = master.transmit.abs().max(1e-12);
         let gap = priced_all.then_some(-rc_sum / scale);
-        last_gap = gap;
-        tracing::debug!(
-            iteration = iterations,
-            master_transmit = master.transmit,
-            rel_gap = gap,
-            slack = master.slack.iter().sum::<f64>(),
-            "P2 slot decomposition"
-        );
+        observer.observe(&Event::SlotIteration {
+            iteration: iterations,
+            relative_gap: gap,
+            rate_slack_nats: master.slack.iter().sum::<f64>(),
+        });
         let converged = gap.is_some_and(|g| g <= opts.rel_gap);
         let slack_used = master.slack.iter().any(|s| *s > 1e-9);
         if slack_used {
@@ -446,7 +436,7 @@ pub fn solve_round_by_slots(
                 penalty *= 4.0;
             }
         } else if converged {
-            break master;
+            return Ok((master, iterations, gap));
         }
         if iterations >= opts.max_iterations {
             if slack_used {
@@ -455,21 +445,31 @@ pub fn solve_round_by_slots(
                     shortfall_nats: master.slack,
                 }));
             }
-            notes.push(format!(
+            tally.notes.push(format!(
                 "P2 slot decomposition stopped at its limit of {iterations} iterations with relative gap {}; its feasible solution is used",
                 gap.map_or("unknown".into(), |g| format!("{g:.2e}"))
             ));
-            break master;
+            return Ok((master, iterations, gap));
         }
-    };
-    // Back to the joint layout: the core slots from the master, every
-    // communication slot as its convex combination of columns.
+    }
+}
+
+/// The round's solution in the joint layout: the core slots from the
+/// master, every communication slot as its convex combination of columns.
+fn write_back(
+    all: &[SlotVars],
+    core: &[usize],
+    comm: &[usize],
+    columns: &[Vec<Column>],
+    master: &Master,
+    n_vars: usize,
+) -> Vec<f64> {
     let mut x = vec![0.0; n_vars];
-    for (sv, &slot) in master.core.iter().zip(&core) {
+    for (sv, &slot) in master.core.iter().zip(core) {
         let dst = all[slot].start;
         x[dst..dst + (sv.end - sv.start)].copy_from_slice(&master.x[sv.start..sv.end]);
     }
-    for ((cols, ids), &slot) in columns.iter().zip(&master.theta).zip(&comm) {
+    for ((cols, ids), &slot) in columns.iter().zip(&master.theta).zip(comm) {
         let th: Vec<f64> = ids.iter().map(|&t| master.x[t].max(0.0)).collect();
         let total: f64 = th.iter().sum();
         let dst = all[slot].start;
@@ -480,24 +480,73 @@ pub fn solve_round_by_slots(
             }
         }
     }
+    x
+}
+
+/// One SCA round of P2 by slot decomposition (see the module doc); the
+/// observer is asked at every master iteration whether to stop.
+pub fn solve_round_by_slots(
+    rd: &RoundData,
+    opts: &SlotOptions,
+    start: &SlotWarmStart,
+    observer: &dyn Observer,
+) -> Result<SlotRound> {
+    let fr = rd.frame;
+    // The joint layout, for writing the solution back (and its size).
+    let mut joint = ConicProblem::new();
+    let all: Vec<SlotVars> = (0..fr.n)
+        .map(|slot| push_slot(&mut joint, rd.sc, rd.geo, rd.point, fr, slot))
+        .collect();
+    let n_psd = joint.n_psd_cones();
+    let n_vars = joint.n_vars;
+    drop(joint);
+    let (core, comm) = split_slots(rd.geo);
+    let mut tally = Tally::default();
+    let mut columns: Vec<Vec<Column>> = comm
+        .iter()
+        .map(|&slot| {
+            vec![column_of_covariances(
+                &all[slot],
+                fr,
+                rd.point,
+                slot,
+                &start.covariances[slot],
+            )]
+        })
+        .collect();
+    // Columns at the previous round's prices.
+    if let Some(lambda) = &start.lambda {
+        let (priced, wall) = price_all(rd, &comm, lambda);
+        tally.solver_seconds += wall;
+        add_columns(&mut columns, priced, None, &mut tally);
+    }
+    let (master, iterations, rel_gap) =
+        iterate(rd, &core, &comm, &mut columns, opts, &mut tally, observer)?;
+    let x = write_back(&all, &core, &comm, &columns, &master, n_vars);
     Ok(SlotRound {
         x,
         lay: Layout::of_slots(all, &fr.units, fr.basis.clone()),
         n_psd_cones: n_psd,
         lambda: master.lambda,
         iterations,
-        solver_iterations,
-        solver_seconds,
-        rel_gap: last_gap,
-        notes,
+        solver_iterations: tally.solver_iterations,
+        solver_seconds: tally.solver_seconds,
+        rel_gap,
+        notes: tally.notes,
     })
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::optimize::beamforming::{build_p2_scaled, geometry, sca_point_from_beams};
+    use crate::observe::Silent;
+    use crate::optimize::conic::SolveSettings;
     use crate::optimize::heuristic::{heuristic_decision, Via};
+    use crate::optimize::p2::geometry::geometry;
+    use crate::optimize::p2::layout::{build_round, p2_frame, P2Variant};
+    use crate::optimize::p2::point::sca_point_from_beams;
+    use crate::optimize::p2::solution::transmit_power;
+    use crate::scenario::Scenario;
 
     fn fig3() -> Scenario {
         let path =
@@ -527,16 +576,19 @@ mod tests {
         let point = sca_point_from_beams(&sc, &geo, &d.beams, &d.sensing);
         let v = P2Variant::default();
         let settings = SolveSettings::default();
-        let (prob, lay) = build_p2_scaled(&sc, &geo, &point, None, 1.0, v);
+        let frame = p2_frame(&sc, &geo, None, v);
+        let rd = RoundData {
+            sc: &sc,
+            geo: &geo,
+            point: &point,
+            frame: &frame,
+            rate_scale: 1.0,
+            settings: &settings,
+        };
+        let (prob, lay) = build_round(&rd);
         let joint = prob.solve("joint", &settings).expect("joint P2 round");
         let split = solve_round_by_slots(
-            &sc,
-            &geo,
-            &point,
-            None,
-            1.0,
-            v,
-            &settings,
+            &rd,
             &SlotOptions::default(),
             &SlotWarmStart {
                 covariances: d
@@ -546,19 +598,12 @@ mod tests {
                     .collect(),
                 lambda: None,
             },
+            &Silent,
         )
         .expect("decomposed P2 round");
-        let tx = |lay: &Layout, x: &[f64]| -> f64 {
-            lay.w
-                .iter()
-                .zip(&lay.unit)
-                .map(|(ws, u)| u * ws.iter().map(|w| w.trace().eval(x)).sum::<f64>())
-                .sum::<f64>()
-        };
-        let (a, b) = (tx(&lay, &joint.x), tx(&split.lay, &split.x));
-        eprintln!(
-            "joint {a:.9e} W ({} iterations); decomposed {b:.9e} W ({} master/pricing iterations, gap {:?}, {} Clarabel iterations)",
-            joint.iterations, split.iterations, split.rel_gap, split.solver_iterations
+        let (a, b) = (
+            transmit_power(&lay, &joint.x),
+            transmit_power(&split.lay, &split.x),
         );
         assert!(
             split.rel_gap.is_some_and(|g| g <= 1e-7),
