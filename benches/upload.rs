@@ -15,7 +15,10 @@
 //! the tight timings of the tests (300 ms / 60 ms here, the fake re-requesting
 //! after 100 ms) and once with the spec's defaults.
 
-#[path = "../tests/common/mod.rs"]
+// The integration tests' helpers (the built binary, the fake autopilot);
+// this bench uses a part of them.
+#[path = "../tests/it/common.rs"]
+#[allow(dead_code)]
 mod common;
 
 use std::time::{Duration, Instant};

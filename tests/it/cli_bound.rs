@@ -3,25 +3,12 @@
 //! checks them, and a plan without them (plan-format.md does not list them)
 //! is still accepted.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::path::Path;
 
-const BIN: &str = env!("CARGO_BIN_EXE_isac-planner");
-
-fn fig3_path() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("missions/paper-fig3.toml")
-}
-
-fn run(args: &[&std::ffi::OsStr]) -> Output {
-    Command::new(BIN)
-        .args(args)
-        .env_remove("RUST_LOG")
-        .output()
-        .expect("run isac-planner")
-}
+use crate::common::{fig3_path, run, temp_dir, Output};
 
 fn plan_fig3(dir: &Path) -> (Output, serde_json::Value) {
-    let out = run(&[
+    let out = run([
         "plan".as_ref(),
         fig3_path().as_os_str(),
         "--out".as_ref(),
@@ -29,18 +16,13 @@ fn plan_fig3(dir: &Path) -> (Output, serde_json::Value) {
         "--scheme".as_ref(),
         "heuristic".as_ref(),
     ]);
-    assert_eq!(
-        out.status.code(),
-        Some(0),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert_eq!(out.code, 0, "{}", out.stderr);
     let text = std::fs::read_to_string(dir.join("plan.json")).expect("plan.json");
     (out, serde_json::from_str(&text).expect("json"))
 }
 
 fn evaluate(plan: &Path) -> Output {
-    run(&[
+    run([
         "evaluate".as_ref(),
         plan.as_os_str(),
         fig3_path().as_os_str(),
@@ -49,7 +31,7 @@ fn evaluate(plan: &Path) -> Output {
 
 #[test]
 fn plan_carries_the_bound_and_prints_it() {
-    let dir = tempfile::tempdir().expect("tempdir");
+    let dir = temp_dir();
     let (out, v) = plan_fig3(dir.path());
     let avg = v["average_power_w"].as_f64().expect("average");
     let bound = v["lower_bound_w"]
@@ -62,17 +44,17 @@ fn plan_carries_the_bound_and_prints_it() {
     assert!((bound - 129.636).abs() < 0.002, "{bound}");
     assert!((gap - (avg - bound) / bound).abs() < 1e-12, "{gap}");
     assert!(gap > 0.0 && gap < 0.002, "{gap}");
-    let stdout = String::from_utf8_lossy(&out.stdout);
+    let stdout = &out.stdout;
     let want = format!("lower bound {bound:.3} W: {:.2} % above it", 100.0 * gap);
     assert!(stdout.contains(&want), "{want} in\n{stdout}");
     let ev = evaluate(&dir.path().join("plan.json"));
-    assert_eq!(ev.status.code(), Some(0));
-    assert!(String::from_utf8_lossy(&ev.stdout).contains("lower bound 129.63"));
+    assert_eq!(ev.code, 0);
+    assert!(ev.stdout.contains("lower bound 129.63"));
 }
 
 #[test]
 fn evaluate_rejects_a_wrong_bound_and_accepts_none() {
-    let dir = tempfile::tempdir().expect("tempdir");
+    let dir = temp_dir();
     let (_, mut v) = plan_fig3(dir.path());
     let path = dir.path().join("edited.json");
 
@@ -81,8 +63,8 @@ fn evaluate_rejects_a_wrong_bound_and_accepts_none() {
     v["lower_bound_w"] = serde_json::json!(bound + 1.0);
     std::fs::write(&path, serde_json::to_string(&v).expect("json")).expect("write");
     let ev = evaluate(&path);
-    assert_eq!(ev.status.code(), Some(1));
-    let stdout = String::from_utf8_lossy(&ev.stdout);
+    assert_eq!(ev.code, 1);
+    let stdout = &ev.stdout;
     assert!(stdout.contains("lower_bound_w: stated"), "{stdout}");
 
     // So is a wrong gap.
@@ -90,8 +72,8 @@ fn evaluate_rejects_a_wrong_bound_and_accepts_none() {
     v["gap_to_bound"] = serde_json::json!(0.5);
     std::fs::write(&path, serde_json::to_string(&v).expect("json")).expect("write");
     let ev = evaluate(&path);
-    assert_eq!(ev.status.code(), Some(1));
-    assert!(String::from_utf8_lossy(&ev.stdout).contains("gap_to_bound: stated"));
+    assert_eq!(ev.code, 1);
+    assert!(ev.stdout.contains("gap_to_bound: stated"));
 
     // A plan as plan-format.md lists it, without the two keys, is accepted.
     let obj = v.as_object_mut().expect("object");
@@ -99,10 +81,5 @@ fn evaluate_rejects_a_wrong_bound_and_accepts_none() {
     obj.remove("gap_to_bound");
     std::fs::write(&path, serde_json::to_string(&v).expect("json")).expect("write");
     let ev = evaluate(&path);
-    assert_eq!(
-        ev.status.code(),
-        Some(0),
-        "{}",
-        String::from_utf8_lossy(&ev.stdout)
-    );
+    assert_eq!(ev.code, 0, "{}", ev.stdout);
 }

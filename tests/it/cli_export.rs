@@ -11,29 +11,21 @@ use isac_planner::mission::item::*;
 use isac_planner::mission::{read_mission_json, read_qgc_plan, wgs84_to_enu};
 use isac_planner::plan::Plan;
 
-fn bin() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_isac-planner"))
-}
-
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
+use crate::common::{fig3_path, run, temp_dir, venv_python};
 
 fn planned(dir: &Path) -> Plan {
-    let out = bin()
-        .args(["-q", "plan"])
-        .arg(root().join("missions/paper-fig3.toml"))
-        .arg("--out")
-        .arg(dir)
-        .args(["--scheme", "heuristic", "--export"])
-        .arg(dir)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let out = run([
+        "-q".as_ref(),
+        "plan".as_ref(),
+        fig3_path().as_os_str(),
+        "--out".as_ref(),
+        dir.as_os_str(),
+        "--scheme".as_ref(),
+        "heuristic".as_ref(),
+        "--export".as_ref(),
+        dir.as_os_str(),
+    ]);
+    assert_eq!(out.code, 0, "{}", out.stderr);
     for f in [
         "plan.json",
         "plan.plan",
@@ -47,27 +39,26 @@ fn planned(dir: &Path) -> Plan {
 
 fn export(dir: &Path, format: &str, autopilot: &str, file: &str) -> PathBuf {
     let path = dir.join(file);
-    let out = bin()
-        .arg("export")
-        .arg(dir.join("plan.json"))
-        .args(["--format", format, "--autopilot", autopilot, "-o"])
-        .arg(&path)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let plan = dir.join("plan.json");
+    let out = run([
+        "export".as_ref(),
+        plan.as_os_str(),
+        "--format".as_ref(),
+        format.as_ref(),
+        "--autopilot".as_ref(),
+        autopilot.as_ref(),
+        "-o".as_ref(),
+        path.as_os_str(),
+    ]);
+    assert_eq!(out.code, 0, "{}", out.stderr);
     path
 }
 
 #[test]
 fn paper_fig3_loiters_once_per_sensing_run_and_keeps_speeds() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = temp_dir();
     let plan = planned(dir.path());
-    let sc = isac_planner::scenario::Scenario::from_path(&root().join("missions/paper-fig3.toml"))
-        .unwrap();
+    let sc = isac_planner::scenario::Scenario::from_path(&fig3_path()).unwrap();
     for autopilot in ["ardupilot", "px4"] {
         let m = read_mission_json(&export(
             dir.path(),
@@ -150,12 +141,8 @@ fn paper_fig3_loiters_once_per_sensing_run_and_keeps_speeds() {
 
 #[test]
 fn exported_wpl_loads_in_pymavlink_like_the_json() {
-    let py = root().join("sitl/.venv/bin/python");
-    assert!(
-        py.exists(),
-        "sitl/.venv is missing: run sitl/setup.sh (scripts/test.sh does)"
-    );
-    let dir = tempfile::tempdir().unwrap();
+    let py = venv_python();
+    let dir = temp_dir();
     planned(dir.path());
     for autopilot in ["ardupilot", "px4"] {
         let wpl = export(
@@ -223,7 +210,7 @@ fn exported_wpl_loads_in_pymavlink_like_the_json() {
 
 #[test]
 fn qgc_plan_file_reads_back_with_our_reader() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = temp_dir();
     planned(dir.path());
     let path = export(dir.path(), "plan", "px4", "px4.plan");
     let v: serde_json::Value =
@@ -250,7 +237,7 @@ fn qgc_plan_file_reads_back_with_our_reader() {
 
 #[test]
 fn bad_plans_are_refused_and_leave_no_file() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = temp_dir();
     let plan = planned(dir.path());
     // Out-of-range latitude of the origin.
     let mut bad = plan.clone();
@@ -265,20 +252,18 @@ fn bad_plans_are_refused_and_leave_no_file() {
     std::fs::write(&q, serde_json::to_string(&infeasible).unwrap()).unwrap();
     for (input, want) in [(&p, "latitude"), (&q, "C4")] {
         let target = dir.path().join("never.waypoints");
-        let out = bin()
-            .arg("export")
-            .arg(input)
-            .args(["--format", "wpl", "--autopilot", "ardupilot", "-o"])
-            .arg(&target)
-            .output()
-            .unwrap();
-        assert_eq!(
-            out.status.code(),
-            Some(2),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
-        let err = String::from_utf8_lossy(&out.stderr);
+        let out = run([
+            "export".as_ref(),
+            input.as_os_str(),
+            "--format".as_ref(),
+            "wpl".as_ref(),
+            "--autopilot".as_ref(),
+            "ardupilot".as_ref(),
+            "-o".as_ref(),
+            target.as_os_str(),
+        ]);
+        assert_eq!(out.code, 2, "{}", out.stderr);
+        let err = &out.stderr;
         assert!(err.to_lowercase().contains(&want.to_lowercase()), "{err}");
         assert!(!target.exists(), "no partial file");
         let leftovers: Vec<_> = std::fs::read_dir(dir.path())

@@ -8,8 +8,7 @@ use std::path::Path;
 
 use isac_planner::plan::Plan;
 
-mod common;
-use common::{fig3_path, run, Run};
+use crate::common::{fig3_path, run, temp_dir, Output};
 
 /// The schemes the figures tests plan with (`--schemes`). Only `heuristic`
 /// exists until issues 3/4 land; then set this to
@@ -18,7 +17,7 @@ use common::{fig3_path, run, Run};
 const SCHEMES: &str = "heuristic";
 
 /// `[pre...] figures SCENARIO --out OUT --snr-db SNR [--schemes S]`.
-fn figures(pre: &[&str], scenario: &Path, out: &Path, snr: &str, schemes: Option<&str>) -> Run {
+fn figures(pre: &[&str], scenario: &Path, out: &Path, snr: &str, schemes: Option<&str>) -> Output {
     let mut args: Vec<std::ffi::OsString> = pre.iter().map(|s| s.into()).collect();
     args.extend([
         "figures".into(),
@@ -209,7 +208,7 @@ fn check_all_figures(out: &Path) -> Vec<String> {
 
 #[test]
 fn figures_fig3_writes_every_file_and_power_grows_with_the_threshold() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = temp_dir();
     let out = dir.path().join("figs");
     let r = figures(&[], &fig3_path(), &out, "0:12:4", Some(SCHEMES));
     assert_eq!(r.code, 0, "stdout:\n{}\nstderr:\n{}", r.stdout, r.stderr);
@@ -322,7 +321,7 @@ fn figures_fig3_writes_every_file_and_power_grows_with_the_threshold() {
 
 #[test]
 fn an_infeasible_sweep_point_is_missing_with_a_note_and_the_command_succeeds() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = temp_dir();
     let out = dir.path();
     // A plan left by an earlier run for a point that now has none is removed.
     std::fs::create_dir_all(out.join("sweep")).unwrap();
@@ -375,7 +374,7 @@ fn an_infeasible_sweep_point_is_missing_with_a_note_and_the_command_succeeds() {
 fn figures_without_any_plan_fail_with_the_points_exit_code() {
     // Rates no beam within P_max reaches: no scheme, no point, no
     // trajectory without targets has a plan → exit 3 (infeasible).
-    let dir = tempfile::tempdir().unwrap();
+    let dir = temp_dir();
     let text = std::fs::read_to_string(fig3_path())
         .unwrap()
         .replace("min_rate_bps_hz = 1.0", "min_rate_bps_hz = 40.0");
@@ -405,7 +404,7 @@ fn figures_without_any_plan_fail_with_the_points_exit_code() {
 
 #[test]
 fn bad_sweeps_and_schemes_are_bad_input() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = temp_dir();
     for (snr, words) in [
         ("0:12", "is not FROM:TO:STEP"),
         ("0:12:0", "STEP in `0:12:0` must be > 0"),
@@ -445,7 +444,7 @@ fn help_documents_the_figures_flags() {
 
 #[test]
 fn plan_plots_draws_the_plan() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = temp_dir();
     let r = run([
         std::ffi::OsStr::new("plan"),
         fig3_path().as_os_str(),
@@ -487,7 +486,7 @@ fn plan_plots_draws_the_plan() {
 /// column non-decreasing, proposed ≤ both baselines.
 #[test]
 fn proposed_is_below_both_baselines_at_every_threshold() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = temp_dir();
     // Default --schemes: the paper's three.
     // 0, 6, 12 dB: one and two hover slots per target, and a point where
     // baseline 1 is out of reach (drawn as missing).

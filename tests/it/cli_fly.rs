@@ -5,14 +5,12 @@
 //! The fake's home is the plan's start q_I (the vehicle takes off where the
 //! plan begins), its a_max the scenario's 5 m/s².
 
-mod common;
-
 use std::io::Read;
 use std::path::Path;
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
-use common::{fig3_plan, fig3_plan_scheme, root, run_bin, Fake};
+use crate::common::{fig3_path, fig3_plan, fig3_plan_scheme, run_bin, temp_dir, Fake, BIN};
 use isac_planner::mission::enu_to_wgs84;
 use isac_planner::plan::Plan;
 use serde_json::Value;
@@ -60,9 +58,9 @@ fn track_rows(path: &Path) -> Vec<Vec<f64>> {
 
 #[test]
 fn paper_fig3_flown_end_to_end_matches_the_plan() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = temp_dir();
     let plan = fig3_plan_scheme(dir.path(), "proposed");
-    let scenario = root().join("missions/paper-fig3.toml");
+    let scenario = fig3_path();
     for flavour in ["ardupilot", "px4"] {
         let fake = start_fake(flavour, &plan);
         let track = dir.path().join(format!("{flavour}.csv"));
@@ -174,16 +172,16 @@ fn paper_fig3_flown_end_to_end_matches_the_plan() {
 
 #[test]
 fn interrupted_flight_reports_what_was_flown_and_exits_6() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = temp_dir();
     let plan = fig3_plan(dir.path());
     let fake = start_fake("px4", &plan);
     let track = dir.path().join("track.csv");
     let url = fake.url();
     let (p, t) = (plan.to_str().unwrap(), track.to_str().unwrap());
-    let scenario = root().join("missions/paper-fig3.toml");
+    let scenario = fig3_path();
     let mut args = fly_args(p, &url, "px4", t);
     args.extend(["--scenario", scenario.to_str().unwrap()]);
-    let mut child = Command::new(env!("CARGO_BIN_EXE_isac-planner"))
+    let mut child = Command::new(BIN)
         .args(&args)
         .stdin(Stdio::null())
         .stdout(Stdio::piped())
@@ -234,9 +232,9 @@ fn interrupted_flight_reports_what_was_flown_and_exits_6() {
 #[test]
 fn fly_with_another_scenario_is_bad_input() {
     // Checked before any link traffic: the URL is never opened.
-    let dir = tempfile::tempdir().unwrap();
+    let dir = temp_dir();
     let plan = fig3_plan(dir.path());
-    let text = std::fs::read_to_string(root().join("missions/paper-fig3.toml")).unwrap();
+    let text = std::fs::read_to_string(fig3_path()).unwrap();
     let other = dir.path().join("other.toml");
     std::fs::write(
         &other,

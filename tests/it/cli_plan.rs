@@ -7,11 +7,10 @@ use std::path::Path;
 use isac_planner::plan::Plan;
 use isac_planner::scenario::Scenario;
 
-mod common;
-use common::{fig3_path, run, Run};
+use crate::common::{fig3_path, run, temp_dir, Output};
 
 /// `plan paper-fig3 --out DIR --scheme heuristic [extra...]`.
-fn plan_fig3(out: &Path, extra: &[&str]) -> Run {
+fn plan_fig3(out: &Path, extra: &[&str]) -> Output {
     let mut args: Vec<std::ffi::OsString> = extra.iter().map(|s| s.into()).collect();
     args.extend([
         "plan".into(),
@@ -25,7 +24,7 @@ fn plan_fig3(out: &Path, extra: &[&str]) -> Run {
 
 #[test]
 fn heuristic_plan_is_written_and_accepted_by_evaluate() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = temp_dir();
     let out = dir.path().join("new/sub/dir");
     let r = plan_fig3(&out, &[]);
     assert_eq!(r.code, 0, "stdout:\n{}\nstderr:\n{}", r.stdout, r.stderr);
@@ -107,7 +106,7 @@ fn heuristic_plan_is_written_and_accepted_by_evaluate() {
 #[test]
 fn every_hover_slot_is_at_rest_within_5_m_of_its_target() {
     let sc = Scenario::from_path(&fig3_path()).unwrap();
-    let dir = tempfile::tempdir().unwrap();
+    let dir = temp_dir();
     let r = plan_fig3(dir.path(), &[]);
     assert_eq!(r.code, 0, "{}", r.stderr);
     let plan = Plan::from_path(&dir.path().join("plan.json")).unwrap();
@@ -168,7 +167,7 @@ fn every_hover_slot_is_at_rest_within_5_m_of_its_target() {
 
 #[test]
 fn summary_on_stdout_names_power_snr_and_rates() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = temp_dir();
     let r = plan_fig3(dir.path(), &[]);
     assert_eq!(r.code, 0, "{}", r.stderr);
     let plan = Plan::from_path(&dir.path().join("plan.json")).unwrap();
@@ -231,7 +230,7 @@ fn summary_on_stdout_names_power_snr_and_rates() {
 #[test]
 fn quiet_prints_no_progress() {
     for flag in ["-q", "--quiet"] {
-        let dir = tempfile::tempdir().unwrap();
+        let dir = temp_dir();
         let r = plan_fig3(dir.path(), &[flag]);
         assert_eq!(r.code, 0, "{}", r.stderr);
         assert!(
@@ -250,7 +249,7 @@ fn quiet_prints_no_progress() {
         );
     }
     // -q is global: after the subcommand works too.
-    let dir = tempfile::tempdir().unwrap();
+    let dir = temp_dir();
     let r = run([
         std::ffi::OsStr::new("plan"),
         fig3_path().as_os_str(),
@@ -270,7 +269,7 @@ fn quiet_prints_no_progress() {
 
 #[test]
 fn plan_is_deterministic() {
-    let (a, b) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
+    let (a, b) = (temp_dir(), temp_dir());
     assert_eq!(plan_fig3(a.path(), &["-q"]).code, 0);
     assert_eq!(plan_fig3(b.path(), &["-q"]).code, 0);
     let mut pa = Plan::from_path(&a.path().join("plan.json")).unwrap();
@@ -335,7 +334,7 @@ fn help_of_every_subcommand() {
 
 #[test]
 fn bad_command_lines_exit_2() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = temp_dir();
     let fig3 = fig3_path();
     let fig3 = fig3.to_str().unwrap();
     let out = dir.path().to_str().unwrap();
@@ -365,7 +364,7 @@ fn bad_command_lines_exit_2() {
 
 #[test]
 fn plan_into_a_file_path_is_bad_input() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = temp_dir();
     let file = dir.path().join("not-a-dir");
     std::fs::write(&file, "x").unwrap();
     let r = plan_fig3(&file, &[]);
@@ -376,7 +375,7 @@ fn plan_into_a_file_path_is_bad_input() {
 
 #[test]
 fn plan_of_a_bad_scenario_is_bad_input() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = temp_dir();
     let sc = dir.path().join("bad.toml");
     let text = std::fs::read_to_string(fig3_path())
         .unwrap()
@@ -409,7 +408,7 @@ fn scenario_without_targets_plans_a_straight_flight() {
     let at = text.find("[[targets]]").unwrap();
     let solver = text.find("[solver]").unwrap();
     let text = format!("{}{}", &text[..at], &text[solver..]);
-    let dir = tempfile::tempdir().unwrap();
+    let dir = temp_dir();
     let sc = dir.path().join("no-targets.toml");
     std::fs::write(&sc, text).unwrap();
     let r = run([
@@ -454,7 +453,7 @@ fn baseline1_optimises_the_speed_along_its_fixed_path() {
         [350.0, 220.0],
         [450.0, 250.0],
     ];
-    let dir = tempfile::tempdir().unwrap();
+    let dir = temp_dir();
     let r = run([
         std::ffi::OsStr::new("-q"),
         "plan".as_ref(),

@@ -5,7 +5,7 @@
 //!
 //! Needs `sitl/.venv` (run `sitl/setup.sh`); a missing venv fails the tests.
 
-mod common;
+use crate::common;
 
 use std::path::{Path, PathBuf};
 use std::time::Duration;

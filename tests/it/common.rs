@@ -1,16 +1,17 @@
-//! Helpers shared by the integration tests: run the built binary, find the
-//! bundled scenario.
-
+//! The one helper module of the integration tests (`tests/it/`): the built
+//! binary and how to run it, the bundled scenarios, temporary directories,
+//! the `sitl/.venv` Python, and the fake autopilot
+//! (`sitl/fake_autopilot.py`) started on a free loopback port, with its
+//! stored mission read back.
 //!
-//! Shared by the tests that run against the fake autopilot
-//! (`sitl/fake_autopilot.py`): starting it on a free loopback port, reading its
-//! stored mission, running the built binary with a time limit.
+//! The fake-autopilot and pymavlink helpers need `sitl/.venv` (run
+//! `sitl/setup.sh`, which scripts/test.sh does); a missing venv fails the
+//! tests, it never skips them.
 //!
-//! Needs `sitl/.venv` (run `sitl/setup.sh`, which scripts/test.sh does); a
-//! missing venv fails the tests, it never skips them.
+//! `benches/upload.rs` includes this file as well (`#[path]`), so it uses
+//! only the library, std, tempfile and serde_json.
 
-#![allow(dead_code)] // each test crate uses a different part
-
+use std::ffi::{OsStr, OsString};
 use std::io::{BufRead, BufReader, Read};
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
@@ -20,32 +21,44 @@ use std::time::{Duration, Instant};
 use isac_planner::mission::MissionItem;
 use serde_json::Value;
 
+/// The fake autopilot's default home, WGS84 degrees.
 pub const HOME_LAT: f64 = 49.573;
+/// The fake autopilot's default home, WGS84 degrees.
 pub const HOME_LON: f64 = 11.027;
 
+/// The repository root.
 pub fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
 
-pub fn python() -> PathBuf {
+/// The Python of `sitl/.venv` (made by `sitl/setup.sh`, with pymavlink).
+/// Never skipped: the test fails when the venv is missing.
+pub fn venv_python() -> PathBuf {
     let py = root().join("sitl/.venv/bin/python");
+    assert!(
+        py.exists(),
+        "{} is missing: run sitl/setup.sh (scripts/test.sh does) to create the \
+         virtualenv with pymavlink and the fake autopilot's packages",
+        py.display()
+    );
+    py
+}
+
+/// The venv Python, checked to have the fake autopilot beside it.
+pub fn python() -> PathBuf {
     let script = root().join("sitl/fake_autopilot.py");
     assert!(
         script.exists(),
         "{} is missing: the fake autopilot is part of the repository",
         script.display()
     );
-    assert!(
-        py.exists(),
-        "{} is missing: run sitl/setup.sh to create the fake autopilot's virtualenv",
-        py.display()
-    );
-    py
+    venv_python()
 }
 
 /// One fake autopilot process, killed on drop.
 pub struct Fake {
     child: Child,
+    /// The UDP port it listens on.
     pub port: u16,
     dir: tempfile::TempDir,
 }
@@ -63,7 +76,7 @@ impl Fake {
 
     fn spawn(listen: &str, args: &[&str]) -> Fake {
         let py = python();
-        let dir = tempfile::tempdir().unwrap();
+        let dir = temp_dir();
         let store = dir.path().join("store.json");
         let log = dir.path().join("fake.log");
         let mut child = Command::new(py)
@@ -104,15 +117,18 @@ impl Fake {
         Fake { child, port, dir }
     }
 
+    /// The URL our side connects with.
     pub fn url(&self) -> String {
         format!("udpout:127.0.0.1:{}", self.port)
     }
 
+    /// Its `--store` JSON.
     pub fn store(&self) -> Value {
         let text = std::fs::read_to_string(self.dir.path().join("store.json")).expect("store file");
         serde_json::from_str(&text).expect("store JSON")
     }
 
+    /// The mission it holds.
     pub fn stored_items(&self) -> Vec<MissionItem> {
         self.store()["items"]
             .as_array()
@@ -122,6 +138,7 @@ impl Fake {
             .collect()
     }
 
+    /// The last 40 lines of its log.
     pub fn log_tail(&self) -> String {
         let text = std::fs::read_to_string(self.dir.path().join("fake.log")).unwrap_or_default();
         let lines: Vec<&str> = text.lines().collect();
@@ -143,6 +160,7 @@ pub fn key_file(dir: &Path, key: &[u8; 32]) -> String {
     p.display().to_string()
 }
 
+/// A UDP port that was free a moment ago.
 pub fn free_udp_port() -> u16 {
     std::net::UdpSocket::bind("127.0.0.1:0")
         .unwrap()
@@ -183,16 +201,30 @@ pub fn stored_item(v: &Value) -> MissionItem {
 /// What a run of the binary produced.
 #[derive(Debug)]
 pub struct Output {
+    /// The exit code.
     pub code: i32,
+    /// Everything it printed on stdout.
     pub stdout: String,
+    /// Everything it printed on stderr.
     pub stderr: String,
-    pub elapsed: Duration,
 }
 
-/// Runs the built `isac-planner` with `args`; kills it (and fails) after `limit`.
+/// [`run`] that kills the binary (and fails the test, with its stderr) after
+/// `limit`.
 pub fn run_bin(args: &[&str], limit: Duration) -> Output {
+    let os: Vec<OsString> = args.iter().map(OsString::from).collect();
+    run_limited(&os, Some(limit)).unwrap_or_else(|killed| {
+        panic!(
+            "isac-planner {args:?} did not finish within {limit:?}\nstderr:\n{}",
+            killed.stderr
+        )
+    })
+}
+
+/// Runs the binary; `Err` with what it printed when it was killed at `limit`.
+fn run_limited(args: &[OsString], limit: Option<Duration>) -> Result<Output, Output> {
     let t0 = Instant::now();
-    let mut child = Command::new(env!("CARGO_BIN_EXE_isac-planner"))
+    let mut child = Command::new(BIN)
         .args(args)
         .env("NO_COLOR", "1")
         .env_remove("RUST_LOG")
@@ -201,38 +233,43 @@ pub fn run_bin(args: &[&str], limit: Duration) -> Output {
         .stderr(Stdio::piped())
         .spawn()
         .expect("run isac-planner");
-    let mut out = child.stdout.take().unwrap();
-    let mut err = child.stderr.take().unwrap();
-    let t_out = std::thread::spawn(move || {
-        let mut s = String::new();
-        let _ = out.read_to_string(&mut s);
-        s
-    });
-    let t_err = std::thread::spawn(move || {
-        let mut s = String::new();
-        let _ = err.read_to_string(&mut s);
-        s
-    });
+    let t_out = drain(child.stdout.take().expect("piped stdout"));
+    let t_err = drain(child.stderr.take().expect("piped stderr"));
+    let mut killed = false;
     let status = loop {
-        if let Some(st) = child.try_wait().expect("wait") {
+        if let Some(st) = child.try_wait().expect("wait for isac-planner") {
             break st;
         }
-        if t0.elapsed() > limit {
+        if limit.is_some_and(|l| t0.elapsed() > l) {
             let _ = child.kill();
-            let _ = child.wait();
-            panic!(
-                "isac-planner {args:?} did not finish within {limit:?}\nstderr:\n{}",
-                t_err.join().unwrap_or_default()
-            );
+            killed = true;
+            break child.wait().expect("wait for isac-planner");
         }
         std::thread::sleep(Duration::from_millis(20));
     };
-    Output {
-        code: status.code().unwrap_or(-1),
+    let out = Output {
+        code: if killed {
+            -1
+        } else {
+            status.code().expect("exit code (not killed by a signal)")
+        },
         stdout: t_out.join().unwrap_or_default(),
         stderr: t_err.join().unwrap_or_default(),
-        elapsed: t0.elapsed(),
+    };
+    if killed {
+        Err(out)
+    } else {
+        Ok(out)
     }
+}
+
+/// Reads a pipe to its end on a thread (so a full stderr never blocks stdout).
+fn drain(mut pipe: impl Read + Send + 'static) -> std::thread::JoinHandle<String> {
+    std::thread::spawn(move || {
+        let mut s = Vec::new();
+        let _ = pipe.read_to_end(&mut s);
+        String::from_utf8_lossy(&s).into_owned()
+    })
 }
 
 /// The heuristic plan of paper-fig3 in `dir/plan.json` with its mission files
@@ -245,7 +282,7 @@ pub fn fig3_plan(dir: &Path) -> PathBuf {
 /// files); returns the plan's path.
 pub fn fig3_plan_scheme(dir: &Path, scheme: &str) -> PathBuf {
     let d = dir.display().to_string();
-    let scenario = root().join("missions/paper-fig3.toml");
+    let scenario = fig3_path();
     let o = run_bin(
         &[
             "plan",
@@ -275,34 +312,44 @@ pub fn mission_items(path: &Path) -> Vec<MissionItem> {
         .collect()
 }
 
+/// The built `isac-planner` binary.
 pub const BIN: &str = env!("CARGO_BIN_EXE_isac-planner");
 
 /// `missions/paper-fig3.toml`.
 pub fn fig3_path() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("missions/paper-fig3.toml")
+    mission_path("paper-fig3")
 }
 
-/// What one run of the binary did.
-pub struct Run {
-    pub code: i32,
-    pub stdout: String,
-    pub stderr: String,
+/// `missions/NAME.toml`, a bundled scenario.
+pub fn mission_path(name: &str) -> PathBuf {
+    root().join("missions").join(format!("{name}.toml"))
 }
 
-/// Runs `isac-planner ARGS` (without RUST_LOG, so the default log levels apply).
-pub fn run<I, S>(args: I) -> Run
+/// A fresh temporary directory, removed when dropped.
+pub fn temp_dir() -> tempfile::TempDir {
+    tempfile::Builder::new()
+        .prefix("isac-it-")
+        .tempdir()
+        .expect("temporary directory")
+}
+
+/// Runs `isac-planner ARGS` to its end (stdin closed, `NO_COLOR=1`, without
+/// RUST_LOG so the default log levels apply).
+pub fn run<I, S>(args: I) -> Output
 where
     I: IntoIterator<Item = S>,
-    S: AsRef<std::ffi::OsStr>,
+    S: AsRef<OsStr>,
 {
-    let out = Command::new(BIN)
-        .args(args)
-        .env_remove("RUST_LOG")
-        .output()
-        .expect("run isac-planner");
-    Run {
-        code: out.status.code().expect("exit code"),
-        stdout: String::from_utf8_lossy(&out.stdout).into_owned(),
-        stderr: String::from_utf8_lossy(&out.stderr).into_owned(),
-    }
+    let args: Vec<OsString> = args.into_iter().map(|a| a.as_ref().to_owned()).collect();
+    run_limited(&args, None).expect("no time limit")
+}
+
+/// [`run`] with a time limit: `None` when the binary had to be killed.
+pub fn run_within<I, S>(args: I, limit: Duration) -> Option<Output>
+where
+    I: IntoIterator<Item = S>,
+    S: AsRef<OsStr>,
+{
+    let args: Vec<OsString> = args.into_iter().map(|a| a.as_ref().to_owned()).collect();
+    run_limited(&args, Some(limit)).ok()
 }

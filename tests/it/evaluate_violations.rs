@@ -4,7 +4,6 @@
 
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
 use isac_planner::decision::{finish_plan, Decision};
 use isac_planner::evaluate::{evaluate, Evaluation, Violation, REL_TOL, SNR_DB_FLOOR};
@@ -15,11 +14,7 @@ use isac_planner::plan::Plan;
 use isac_planner::scenario::Scenario;
 use num_complex::Complex64;
 
-const BIN: &str = env!("CARGO_BIN_EXE_isac-planner");
-
-fn fig3_path() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("missions/paper-fig3.toml")
-}
+use crate::common::{fig3_path, run};
 
 fn fig3() -> Scenario {
     Scenario::from_path(&fig3_path()).expect("paper-fig3 scenario")
@@ -1015,17 +1010,12 @@ fn write_plan(dir: &Path, name: &str, plan: &Plan) -> PathBuf {
 }
 
 fn evaluate_cli(plan: &Path) -> (i32, String, String) {
-    let out = Command::new(BIN)
-        .arg("evaluate")
-        .arg(plan)
-        .arg(fig3_path())
-        .output()
-        .expect("run");
-    (
-        out.status.code().expect("exit code"),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
+    let out = run([
+        "evaluate".as_ref(),
+        plan.as_os_str(),
+        fig3_path().as_os_str(),
+    ]);
+    (out.code, out.stdout, out.stderr)
 }
 
 #[test]

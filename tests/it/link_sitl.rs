@@ -7,7 +7,7 @@
 //!
 //! Needs `sitl/.venv` (run `sitl/setup.sh`); a missing venv fails the tests.
 
-mod common;
+use crate::common;
 
 use std::time::{Duration, Instant};
 

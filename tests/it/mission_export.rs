@@ -17,6 +17,8 @@ use isac_planner::plan::{Plan, Slot, PLAN_FORMAT};
 use isac_planner::scenario::Origin;
 use serde_json::Value;
 
+use crate::common::venv_python;
+
 /// A plan from velocities: (velocity, sensing target) per slot.
 fn plan_from(start: [f64; 2], slot_s: f64, steps: &[([f64; 2], Option<&str>)]) -> Plan {
     let mut q = start;
@@ -232,19 +234,6 @@ fn too_many_items_suggests_merging() {
     )
     .unwrap();
     assert!(m.items.len() <= 3, "{}", m.items.len());
-}
-
-/// The Python of `sitl/.venv` (made by `sitl/setup.sh`). Never skipped: the
-/// test fails when the venv is missing.
-fn venv_python() -> PathBuf {
-    let py = Path::new(env!("CARGO_MANIFEST_DIR")).join("sitl/.venv/bin/python");
-    assert!(
-        py.exists(),
-        "{} does not exist: run sitl/setup.sh (it creates sitl/.venv with pymavlink) \
-         before running the mission export tests",
-        py.display()
-    );
-    py
 }
 
 const LOAD_WITH_PYMAVLINK: &str = r#"

@@ -4,16 +4,11 @@
 //! what is wrong (shared/spec/scenario-format.md, shared/spec/cli.md).
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output, Stdio};
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 use isac_planner::scenario::Scenario;
 
-const BIN: &str = env!("CARGO_BIN_EXE_isac-planner");
-
-fn fig3_path() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("missions/paper-fig3.toml")
-}
+use crate::common::{fig3_path, run, run_within, temp_dir, Output};
 
 fn fig3() -> String {
     std::fs::read_to_string(fig3_path()).expect("missions/paper-fig3.toml")
@@ -51,46 +46,25 @@ fn without_users(text: &str) -> String {
     out
 }
 
-struct Run {
-    code: i32,
-    stdout: String,
-    stderr: String,
-}
-
-fn run(args: &[&std::ffi::OsStr]) -> Run {
-    let out: Output = Command::new(BIN)
-        .args(args)
-        .output()
-        .expect("run isac-planner");
-    Run {
-        code: out
-            .status
-            .code()
-            .expect("exit code (not killed by a signal)"),
-        stdout: String::from_utf8_lossy(&out.stdout).into_owned(),
-        stderr: String::from_utf8_lossy(&out.stderr).into_owned(),
-    }
-}
-
 /// Writes `text` as `name` in a fresh temporary directory.
 fn write(name: &str, text: &str) -> (tempfile::TempDir, PathBuf) {
-    let dir = tempfile::tempdir().expect("temp dir");
+    let dir = temp_dir();
     let path = dir.path().join(name);
     std::fs::write(&path, text).expect("write scenario");
     (dir, path)
 }
 
 /// `isac-planner check` on `text` saved as `name`.
-fn check(name: &str, text: &str) -> Run {
+fn check(name: &str, text: &str) -> Output {
     let (_dir, path) = write(name, text);
-    run(&["check".as_ref(), path.as_os_str()])
+    run(["check".as_ref(), path.as_os_str()])
 }
 
 /// `isac-planner plan --scheme heuristic` on `text` saved as `name`.
-fn plan(name: &str, text: &str) -> Run {
+fn plan(name: &str, text: &str) -> Output {
     let (dir, path) = write(name, text);
     let out = dir.path().join("out");
-    run(&[
+    run([
         "plan".as_ref(),
         path.as_os_str(),
         "--out".as_ref(),
@@ -102,7 +76,7 @@ fn plan(name: &str, text: &str) -> Run {
 
 /// Exit code 2, nothing on stdout, and an `error: NAME...` line on stderr
 /// that contains every one of `needles`.
-fn assert_bad_input(r: &Run, name: &str, needles: &[&str]) {
+fn assert_bad_input(r: &Output, name: &str, needles: &[&str]) {
     assert_eq!(r.code, 2, "exit code for {name}; stderr:\n{}", r.stderr);
     assert!(
         r.stdout.is_empty(),
@@ -617,13 +591,13 @@ fn desired_beam_above_p_max_is_rejected() {
 
 #[test]
 fn unreadable_file_is_bad_input() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = temp_dir();
     let missing = dir.path().join("no-such-scenario.toml");
-    let r = run(&["check".as_ref(), missing.as_os_str()]);
+    let r = run(["check".as_ref(), missing.as_os_str()]);
     assert_bad_input(&r, "no-such-scenario.toml", &["cannot read the file"]);
 
     // A directory is not a scenario either.
-    let r = run(&["check".as_ref(), dir.path().as_os_str()]);
+    let r = run(["check".as_ref(), dir.path().as_os_str()]);
     assert_eq!(r.code, 2, "{}", r.stderr);
     assert!(r.stderr.starts_with("error: "), "{}", r.stderr);
 }
@@ -725,33 +699,6 @@ fn unreachable_rate_is_infeasible_and_named() {
     assert!(r.stderr.contains("40 bps/Hz"), "{}", r.stderr);
 }
 
-/// Runs the binary with a deadline; `None` when it had to be killed.
-fn run_with_deadline(args: &[&std::ffi::OsStr], deadline: Duration) -> Option<Run> {
-    let mut child = Command::new(BIN)
-        .args(args)
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("spawn isac-planner");
-    let t0 = Instant::now();
-    loop {
-        if child.try_wait().expect("wait").is_some() {
-            let out = child.wait_with_output().expect("output");
-            return Some(Run {
-                code: out.status.code().unwrap_or(-1),
-                stdout: String::from_utf8_lossy(&out.stdout).into_owned(),
-                stderr: String::from_utf8_lossy(&out.stderr).into_owned(),
-            });
-        }
-        if t0.elapsed() > deadline {
-            let _ = child.kill();
-            let _ = child.wait();
-            return None;
-        }
-        std::thread::sleep(Duration::from_millis(20));
-    }
-}
-
 #[test]
 fn very_slow_uav_is_infeasible_promptly() {
     // v_max = 1 mm/s: t1 (141 m from the start) is hopelessly out of reach
@@ -768,7 +715,7 @@ fn very_slow_uav_is_infeasible_promptly() {
         "--scheme".as_ref(),
         "heuristic".as_ref(),
     ];
-    let r = run_with_deadline(&args, Duration::from_secs(10))
+    let r = run_within(args, Duration::from_secs(10))
         .expect("`plan --scheme heuristic` with v_max = 0.001 m/s did not finish within 10 s");
     assert_eq!(r.code, 3, "exit code; stderr:\n{}", r.stderr);
     assert!(r.stderr.contains("target t1"), "{}", r.stderr);
@@ -776,7 +723,7 @@ fn very_slow_uav_is_infeasible_promptly() {
 
 #[test]
 fn good_file_check_prints_the_summary() {
-    let r = run(&["check".as_ref(), fig3_path().as_os_str()]);
+    let r = run(["check".as_ref(), fig3_path().as_os_str()]);
     assert_eq!(r.code, 0, "stderr:\n{}", r.stderr);
     assert!(r.stderr.is_empty(), "nothing on stderr, got:\n{}", r.stderr);
     let s = r.stdout.trim();

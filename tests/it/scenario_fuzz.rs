@@ -17,7 +17,7 @@ use isac_planner::scenario::{Scenario, ScenarioError};
 use proptest::prelude::*;
 use proptest::test_runner::TestCaseError;
 
-const FIG3: &str = include_str!("../missions/paper-fig3.toml");
+const FIG3: &str = include_str!("../../missions/paper-fig3.toml");
 const FILE: &str = "fuzz/mutated.toml";
 
 /// Longest the heuristic may take on one small (N ≤ 200) scenario; it takes
