@@ -1,9 +1,9 @@
 #!/usr/bin/env bash
 # Installs the system packages the build needs when they are missing:
-# Debian's OpenBLAS (Clarabel's SDP support links it through blas-src/lapack-src).
+# Debian's OpenBLAS (build.rs links it for Clarabel's SDP support).
 set -euo pipefail
 need=()
-for pkg in libopenblas-dev pkg-config; do
+for pkg in libopenblas-dev; do
   dpkg -s "$pkg" >/dev/null 2>&1 || need+=("$pkg")
 done
 if [ ${#need[@]} -gt 0 ]; then

@@ -1,13 +1,21 @@
 #!/usr/bin/env bash
 # Every test: installs what it needs (OpenBLAS, the sitl/.venv Python
-# environment with pymavlink), then the Rust suite (unit + integration tests
-# that drive the built binary and the fake autopilot) and the fake
-# autopilot's own pytest suite.
+# environment with pymavlink), checks the formatting, then the Rust suite
+# (the library's unit tests, the one integration-test binary tests/it that
+# drives the built binary and the fake autopilot, and the benches' smoke
+# runs) and the fake autopilot's own pytest suite.
+#
+# `cargo clippy --all-targets -- -D warnings` is not run here: it needs its
+# own (check-mode) build of every dependency, which took longer than the
+# whole test run on this 2-core machine. Run it before committing.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 scripts/ensure-deps.sh
 sitl/setup.sh
 export OPENBLAS_NUM_THREADS=1
 cargo fmt --all -- --check
-cargo test --all-targets
+# --tests: the library's unit tests and tests/it (the binary has none);
+# --benches: the benches built in the test profile and run without --bench
+# (a smoke run each), sharing the tests' build.
+cargo test --tests --benches
 sitl/.venv/bin/python -m pytest sitl -q

@@ -31,7 +31,5 @@ pub mod scenario;
 pub mod scheme;
 pub mod util;
 
-// The BLAS/LAPACK that Clarabel's SDP support calls: Debian's OpenBLAS
-// through blas-src/lapack-src (linked, never called directly).
-extern crate blas_src as _;
-extern crate lapack_src as _;
+// The BLAS/LAPACK that Clarabel's SDP support calls is Debian's OpenBLAS,
+// linked by build.rs.
