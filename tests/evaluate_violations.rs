@@ -44,7 +44,10 @@ fn eval(plan: &Plan, sc: &Scenario) -> Evaluation {
 
 /// The names of the violated constraints.
 fn kinds(ev: &Evaluation) -> BTreeSet<String> {
-    ev.violations.iter().map(|v| v.constraint.clone()).collect()
+    ev.violations
+        .iter()
+        .map(|v| v.constraint.to_string())
+        .collect()
 }
 
 fn set(names: &[&str]) -> BTreeSet<String> {
@@ -55,7 +58,7 @@ fn set(names: &[&str]) -> BTreeSet<String> {
 fn of<'a>(ev: &'a Evaluation, constraint: &str) -> Vec<&'a Violation> {
     ev.violations
         .iter()
-        .filter(|v| v.constraint == constraint)
+        .filter(|v| v.constraint.name() == constraint)
         .collect()
 }
 

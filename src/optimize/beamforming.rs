@@ -1583,7 +1583,12 @@ mod tests {
         let other: Vec<_> = ev
             .violations
             .iter()
-            .filter(|v| v.constraint != "start" && v.constraint != "end")
+            .filter(|v| {
+                !matches!(
+                    v.constraint,
+                    crate::evaluate::Constraint::Start | crate::evaluate::Constraint::End
+                )
+            })
             .collect();
         assert!(other.is_empty(), "{other:?}");
     }
