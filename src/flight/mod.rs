@@ -444,7 +444,7 @@ pub fn report(
     let planned_rest: f64 = plan
         .slots
         .iter()
-        .filter(|s| speed(s.velocity) * dt <= crate::mission::convert::STATIONARY_M)
+        .filter(|s| speed(s.velocity) * dt <= crate::mission::STATIONARY_M)
         .count() as f64
         * dt;
     if let (Some(e), Some(sc)) = (&energy, scenario) {

@@ -13,12 +13,20 @@ pub const MAX_MISSION_ITEMS: usize = u16::MAX as usize;
 pub enum MissionError {
     /// `plan.feasible` is false or `violations` is not empty.
     #[error("the plan is not feasible ({}); refusing to make a mission of it", summarize(.violations))]
-    Infeasible { violations: Vec<String> },
+    Infeasible {
+        /// The plan's `violations`.
+        violations: Vec<String>,
+    },
 
     /// The kinematics do not chain: `q[n] ≠ q[n−1] + v[n]·δt`, the first slot
     /// does not start at `start`, or the last one does not end at `end`.
     #[error("plan slot {slot}: {message}")]
-    BrokenChain { slot: usize, message: String },
+    BrokenChain {
+        /// The slot (1-based).
+        slot: usize,
+        /// What does not chain.
+        message: String,
+    },
 
     /// A plan field that makes no mission (slot numbering, non-finite numbers,
     /// slot_s or altitude not positive, no slots, a sensing slot that moves).
@@ -34,9 +42,13 @@ pub enum MissionError {
     /// from the origin for a tangent plane, or past a pole).
     #[error("plan slot {slot}: position ({east:.3}, {north:.3}) m {message}")]
     OutOfRange {
+        /// The slot (1-based).
         slot: usize,
+        /// East of the origin, m.
         east: f64,
+        /// North of the origin, m.
         north: f64,
+        /// Why it does not map.
         message: String,
     },
 
@@ -46,7 +58,12 @@ pub enum MissionError {
          (MISSION_COUNT and seq are 16-bit); merge legs with --merge-tolerance M/S \
          (e.g. --merge-tolerance 0.1)"
     )]
-    TooManyItems { count: usize, max: usize },
+    TooManyItems {
+        /// Items the mission would have.
+        count: usize,
+        /// [`MAX_MISSION_ITEMS`].
+        max: usize,
+    },
 
     /// An option out of range (negative tolerance, non-finite radius, ...).
     #[error("invalid mission option: {0}")]
@@ -55,7 +72,9 @@ pub enum MissionError {
     /// A file could not be read or written.
     #[error("{}: {source}", path.display())]
     Io {
+        /// The file.
         path: PathBuf,
+        /// What the OS said.
         #[source]
         source: std::io::Error,
     },
@@ -63,25 +82,18 @@ pub enum MissionError {
     /// A mission file (.plan, .waypoints, .mission.json) or plan file that
     /// cannot be parsed or does not describe a valid mission.
     #[error("{}: {message}", path.display())]
-    BadFile { path: PathBuf, message: String },
+    BadFile {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong with it.
+        message: String,
+    },
 }
 
 impl MissionError {
     /// Exit code of `shared/spec/cli.md`: every mission error is bad input (2).
     pub fn exit_code(&self) -> i32 {
         2
-    }
-
-    /// Maps an error of [`crate::util::write_atomic`] (or another library call
-    /// on `path`) into this type, keeping the I/O error where there is one.
-    pub(crate) fn from_crate(path: &std::path::Path, e: crate::error::Error) -> MissionError {
-        match e {
-            crate::error::Error::Io { path, source } => MissionError::Io { path, source },
-            other => MissionError::BadFile {
-                path: path.to_path_buf(),
-                message: other.to_string(),
-            },
-        }
     }
 }
 
