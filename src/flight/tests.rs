@@ -1,10 +1,14 @@
 //! Synthetic tracks of the paper-fig3 heuristic plan (T = 55 s, δt = 1 s,
 //! t1 hovered in slot 16 at (150, 150), t2 in slot 39 at (350, 150), H = 40 m).
 
+use super::track::speed;
 use super::*;
 use crate::decision::finish_plan;
+use crate::mission::Mission;
 use crate::mission::{build_mission, Autopilot, MissionOptions};
 use crate::optimize::heuristic::{heuristic_decision, Via};
+use crate::plan::Plan;
+use crate::scenario::{lin_to_db, Scenario};
 
 fn fig3() -> (Scenario, Plan, Mission) {
     let text = include_str!("../../missions/paper-fig3.toml");
