@@ -20,19 +20,27 @@ pub type ComplexPair = [f64; 2];
 /// A whole plan.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Plan {
+    /// [`PLAN_FORMAT`].
     pub format: String,
     /// `[mission].name` of the scenario.
     pub scenario: String,
     /// `proposed`, `baseline1`, `baseline2` or `heuristic`.
     pub scheme: String,
+    /// δt, s.
     pub slot_s: f64,
+    /// H, m above home.
     pub altitude_m: f64,
+    /// The scenario's origin: the anchor of the local frame on Earth.
     pub origin: Origin,
+    /// q_I, the start (east, north m).
     pub start: [f64; 2],
+    /// q_F, the end (east, north m).
     pub end: [f64; 2],
     /// (1/N) Σ_n [Σ_k ‖w_k[n]‖² + P(|v[n]|)] in W (the objective of P1).
     pub average_power_w: f64,
+    /// (1/N) Σ_n P(|v[n]|), W.
     pub propulsion_power_w: f64,
+    /// (1/N) Σ_n Σ_k ‖w_k[n]‖², W.
     pub transmit_power_w: f64,
     /// average_power_w × T.
     pub energy_j: f64,
@@ -44,12 +52,19 @@ pub struct Plan {
     /// (average_power_w − lower_bound_w) / lower_bound_w, a fraction (0.01 = 1 % above the bound).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub gap_to_bound: Option<f64>,
+    /// Every constraint holds (the evaluator's verdict).
     pub feasible: bool,
+    /// One line per violated constraint (`crate::evaluate::Violation`'s text).
     pub violations: Vec<String>,
+    /// Wall time of the solve, s.
     pub solve_seconds: f64,
+    /// The history of the objective.
     pub iterations: Vec<Iteration>,
+    /// Per user of the scenario, in order.
     pub users: Vec<UserSummary>,
+    /// Per target of the scenario, in order.
     pub targets: Vec<TargetSummary>,
+    /// The N slots.
     pub slots: Vec<Slot>,
     /// How the plan was made: solver statuses, rank-one extraction, notes.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -59,7 +74,9 @@ pub struct Plan {
 /// One round of the optimiser (the history of the objective).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Iteration {
+    /// The objective after the round, W.
     pub objective_w: f64,
+    /// Time since the start of the solve, s.
     pub seconds: f64,
     /// What the round did (`heuristic`, `P2`, `P4`, ...).
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -69,15 +86,19 @@ pub struct Iteration {
     pub accepted: Option<bool>,
 }
 
+/// One user's figure in the plan.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct UserSummary {
+    /// The user's name.
     pub name: String,
     /// Average rate (1/N) Σ_n log2(1 + SINR_k[n]) (C2).
     pub rate_bps_hz: f64,
 }
 
+/// One target's figures in the plan.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct TargetSummary {
+    /// The target's name.
     pub name: String,
     /// Accumulated sensing SNR Γ_e (C4) in dB.
     pub snr_db: f64,
@@ -88,11 +109,13 @@ pub struct TargetSummary {
 /// One time slot n = 1..N.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Slot {
+    /// n, 1-based.
     pub n: usize,
     /// q[n−1]: where the slot starts (its channel and sensing geometry).
     pub position: [f64; 2],
     /// v[n]: the slot's velocity; q[n] = q[n−1] + v[n]·δt.
     pub velocity: [f64; 2],
+    /// The target sensed in the slot (α_e,n = 1), if any.
     pub sensing_target: Option<String>,
     /// Σ_k ‖w_k[n]‖² (+ ‖sensing beam‖²) in W.
     pub transmit_power_w: f64,
