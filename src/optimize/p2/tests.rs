@@ -233,7 +233,12 @@ fn single_needed_candidate_is_forced_to_sense() {
     let other: Vec<_> = ev
         .violations
         .iter()
-        .filter(|v| v.constraint != "start" && v.constraint != "end")
+        .filter(|v| {
+            !matches!(
+                v.constraint,
+                crate::evaluate::Constraint::Start | crate::evaluate::Constraint::End
+            )
+        })
         .collect();
     assert!(other.is_empty(), "{other:?}");
 }
