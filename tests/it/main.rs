@@ -10,6 +10,7 @@
 
 mod common;
 
+mod architecture;
 mod cli_bound;
 mod cli_export;
 mod cli_figures;
