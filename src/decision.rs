@@ -13,13 +13,13 @@ use crate::scenario::Scenario;
 /// [`finish_plan`] turns it into a [`Plan`] with every figure recomputed.
 #[derive(Debug, Clone)]
 pub struct Decision {
-    /// q[n−1] for n = 1..N.
+    /// q\[n−1\] for n = 1..N.
     pub positions: Vec<[f64; 2]>,
-    /// v[n].
+    /// v\[n\].
     pub velocities: Vec<[f64; 2]>,
     /// Target index sensed in slot n, if any.
     pub sensing: Vec<Option<usize>>,
-    /// w_k[n] for every slot.
+    /// w_k\[n\] for every slot.
     pub beams: Vec<Vec<CVec>>,
     /// Dedicated sensing beam per slot (baseline 2).
     pub sensing_beams: Vec<Option<CVec>>,

@@ -36,11 +36,11 @@ pub struct Plan {
     pub start: [f64; 2],
     /// q_F, the end (east, north m).
     pub end: [f64; 2],
-    /// (1/N) Σ_n [Σ_k ‖w_k[n]‖² + P(|v[n]|)] in W (the objective of P1).
+    /// (1/N) Σ_n [Σ_k ‖w_k\[n\]‖² + P(|v\[n\]|)] in W (the objective of P1).
     pub average_power_w: f64,
-    /// (1/N) Σ_n P(|v[n]|), W.
+    /// (1/N) Σ_n P(|v\[n\]|), W.
     pub propulsion_power_w: f64,
-    /// (1/N) Σ_n Σ_k ‖w_k[n]‖², W.
+    /// (1/N) Σ_n Σ_k ‖w_k\[n\]‖², W.
     pub transmit_power_w: f64,
     /// average_power_w × T.
     pub energy_j: f64,
@@ -91,7 +91,7 @@ pub struct Iteration {
 pub struct UserSummary {
     /// The user's name.
     pub name: String,
-    /// Average rate (1/N) Σ_n log2(1 + SINR_k[n]) (C2).
+    /// Average rate (1/N) Σ_n log2(1 + SINR_k\[n\]) (C2).
     pub rate_bps_hz: f64,
 }
 
@@ -111,17 +111,17 @@ pub struct TargetSummary {
 pub struct Slot {
     /// n, 1-based.
     pub n: usize,
-    /// q[n−1]: where the slot starts (its channel and sensing geometry).
+    /// q\[n−1\]: where the slot starts (its channel and sensing geometry).
     pub position: [f64; 2],
-    /// v[n]: the slot's velocity; q[n] = q[n−1] + v[n]·δt.
+    /// v\[n\]: the slot's velocity; q\[n\] = q\[n−1\] + v\[n\]·δt.
     pub velocity: [f64; 2],
     /// The target sensed in the slot (α_e,n = 1), if any.
     pub sensing_target: Option<String>,
-    /// Σ_k ‖w_k[n]‖² (+ ‖sensing beam‖²) in W.
+    /// Σ_k ‖w_k\[n\]‖² (+ ‖sensing beam‖²) in W.
     pub transmit_power_w: f64,
-    /// P(|v[n]|) in W.
+    /// P(|v\[n\]|) in W.
     pub propulsion_power_w: f64,
-    /// K vectors w_k[n] of M complex entries, in √W.
+    /// K vectors w_k\[n\] of M complex entries, in √W.
     pub beamformers: Vec<Vec<ComplexPair>>,
     /// A dedicated sensing beam (baseline 2).
     #[serde(default)]

@@ -7,7 +7,7 @@ use crate::error::{Error, Result};
 use crate::model::CVec;
 use crate::plan::Slot;
 
-/// One slot's beams: the K beamformers w_k[n] and the dedicated sensing beam.
+/// One slot's beams: the K beamformers w_k\[n\] and the dedicated sensing beam.
 pub type SlotBeams = (Vec<CVec>, Option<CVec>);
 
 /// The slot's K beamformers (and dedicated sensing beam) as vectors, checked

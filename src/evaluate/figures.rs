@@ -6,17 +6,17 @@ use crate::scenario::lin_to_db;
 /// Figures recomputed from the slots.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Figures {
-    /// The objective of P1: (1/N) Σ_n [Σ_k ‖w_k[n]‖² + P(|v[n]|)], W.
+    /// The objective of P1: (1/N) Σ_n [Σ_k ‖w_k\[n\]‖² + P(|v\[n\]|)], W.
     pub average_power_w: f64,
-    /// (1/N) Σ_n P(|v[n]|), W.
+    /// (1/N) Σ_n P(|v\[n\]|), W.
     pub propulsion_power_w: f64,
-    /// (1/N) Σ_n Σ_k ‖w_k[n]‖², W.
+    /// (1/N) Σ_n Σ_k ‖w_k\[n\]‖², W.
     pub transmit_power_w: f64,
     /// average_power_w × T, J.
     pub energy_j: f64,
-    /// Σ_k ‖w_k[n]‖² per slot.
+    /// Σ_k ‖w_k\[n\]‖² per slot.
     pub slot_transmit_w: Vec<f64>,
-    /// P(|v[n]|) per slot.
+    /// P(|v\[n\]|) per slot.
     pub slot_propulsion_w: Vec<f64>,
     /// Average rate per user (C2).
     pub rates_bps_hz: Vec<f64>,

@@ -8,9 +8,9 @@ use std::fmt;
 /// frame (start, end), as the evaluator checks it.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub enum Constraint {
-    /// C1: Σ_k ‖w_k[n]‖² ≤ P_max in every slot n.
+    /// C1: Σ_k ‖w_k\[n\]‖² ≤ P_max in every slot n.
     TransmitPower,
-    /// C2: user `user`'s (0-based) average rate (1/N) Σ_n log2(1 + γ_k[n]) ≥ R_min^k.
+    /// C2: user `user`'s (0-based) average rate (1/N) Σ_n log2(1 + γ_k\[n\]) ≥ R_min^k.
     Rate {
         /// Index of the user in the scenario.
         user: usize,
@@ -32,13 +32,13 @@ pub enum Constraint {
     /// C7: a sensing slot is within the hover radius D of its target
     /// (horizontal distance, erratum 6).
     HoverRadius,
-    /// C8 and the slots' bookkeeping: q[n] = q[n−1] + v[n]·δt (erratum 7),
+    /// C8 and the slots' bookkeeping: q\[n\] = q\[n−1\] + v\[n\]·δt (erratum 7),
     /// slots numbered 1..N, finite positions and velocities, the plan's
     /// start/end equal to the scenario's.
     Kinematics,
-    /// C9: ‖v[n+1] − v[n]‖ ≤ a_max·δt, and from / to rest when the scenario says so.
+    /// C9: ‖v\[n+1\] − v\[n\]‖ ≤ a_max·δt, and from / to rest when the scenario says so.
     Acceleration,
-    /// C10: ‖v[n]‖ ≤ v_max.
+    /// C10: ‖v\[n\]‖ ≤ v_max.
     Speed,
     /// C10 in a sensing slot: (1 − Σ_e α_e,n)·v_max = 0, the UAV hovers (v = 0).
     HoverAtRest,

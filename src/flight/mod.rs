@@ -20,7 +20,7 @@
 //!   positions and radii are unknown: the centre is then the planned hover point
 //!   (the sensing slots' q\[n−1\]) and the radius the mission's acceptance radius.
 //! - **Sensing SNR** with the flown positions (C4, Γ_e = Σ_n c_e(q) aᴴ R\[n\] a
-//!   with R\[n\] = Σ_k w_k w_kᴴ of the planned beams, [`sensing_snr`]): the
+//!   with R\[n\] = Σ_k w_k w_kᴴ of the planned beams, [`sensing_snr`](crate::model::sensing::sensing_snr)): the
 //!   at-rest-in-radius samples, in time order, are cut into pieces of δt; the
 //!   i-th piece gets the beams of the target's i-th planned sensing slot, and
 //!   each sample adds its SNR at the flown position and altitude times the
@@ -31,7 +31,7 @@
 //!   it). Needs the scenario (RCS, β₀, σ_e², M, antenna spacing).
 //! - **Flight time** of the window versus T = N·δt.
 //! - **Energy**: Σ P(|v|)·Δt over the window with Zeng's P(V)
-//!   ([`propulsion_power`], horizontal speed of the telemetry) versus the plan's
+//!   ([`propulsion_power`](crate::model::power::propulsion_power), horizontal speed of the telemetry) versus the plan's
 //!   propulsion energy Σ_n P(|v\[n\]|)·δt. Needs the scenario's rotor.
 //! - **Path deviation**: the largest horizontal distance between a sample of
 //!   the window and the planned path, the polyline q\[0\], q\[1\], …, q\[N\].
@@ -132,7 +132,7 @@ impl TargetReport {
 pub struct EnergyReport {
     /// Σ P(|v|)·Δt over the window, J.
     pub flown_j: f64,
-    /// The plan's Σ_n P(|v[n]|)·δt, J.
+    /// The plan's Σ_n P(|v\[n\]|)·δt, J.
     pub planned_j: f64,
     /// Takeoff and climb at hover power (a lower bound: climbing costs more).
     pub takeoff_j: f64,

@@ -1,6 +1,6 @@
 //! What the conversion relies on, checked before any item is made: a
 //! feasible plan, a valid origin, positive δt and altitude, slots numbered
-//! 1..N whose kinematics chain (C8: q[n] = q[n−1] + v[n]·δt) from the start to
+//! 1..N whose kinematics chain (C8: q\[n\] = q\[n−1\] + v\[n\]·δt) from the start to
 //! the end, and sensing slots that hover.
 
 use super::error::MissionError;
