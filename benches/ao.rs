@@ -9,10 +9,13 @@
 //! The last run's plan is written to target/bench-plans/NAME-proposed.json.
 
 use std::path::Path;
+use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Instant;
 
-use isac_planner::planner::plan_proposed;
+use isac_planner::observe::{Event, FnObserver, Phase};
+use isac_planner::planner::plan;
 use isac_planner::scenario::Scenario;
+use isac_planner::scheme::Scheme;
 
 fn run(name: &str, repeats: usize) -> bool {
     let path = Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -28,18 +31,28 @@ fn run(name: &str, repeats: usize) -> bool {
     let mut walls = Vec::with_capacity(repeats);
     for rep in 0..repeats {
         let t = Instant::now();
-        // Progress on stderr (the n300 solve takes minutes).
-        let res = plan_proposed(&sc, &|m: &str| eprintln!("{name}: {m}"));
+        // Progress on stderr (the n300 solve takes minutes); the AO rounds
+        // are the alternation's P4 rounds.
+        let p4_rounds = AtomicUsize::new(0);
+        let observer = FnObserver::new(|e: &Event| {
+            if matches!(
+                e,
+                Event::AlternationRound {
+                    phase: Phase::P4,
+                    ..
+                }
+            ) {
+                p4_rounds.fetch_add(1, Ordering::Relaxed);
+            }
+            eprintln!("{name}: {e:?}");
+        });
+        let res = plan(&sc, Scheme::Proposed, &observer);
         let wall = t.elapsed().as_secs_f64();
         match res {
             Ok(plan) => {
                 let report = plan.report.clone().unwrap_or_default();
                 let solver = report.solver_seconds.unwrap_or(0.0);
-                let rounds = plan
-                    .iterations
-                    .iter()
-                    .filter(|i| i.step.as_deref().is_some_and(|s| s.contains(": P4")))
-                    .count();
+                let rounds = p4_rounds.load(Ordering::Relaxed);
                 println!(
                     "{name}: run {}/{repeats}: {wall:.2} s wall, {rounds} AO round(s), Clarabel {solver:.2} s, rest {:.2} s; {:.4} W, gap to bound {:.3} %",
                     rep + 1,

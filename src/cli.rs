@@ -12,8 +12,9 @@ use crate::mission::{
     build_mission, export, export_all, load_mission, Autopilot, ExportFormat, Finish,
     MissionOptions,
 };
+use crate::observe::{Event, FnObserver, InitialKind, Phase, Recovery};
 use crate::plan::Plan;
-use crate::planner::{self, Progress};
+use crate::planner;
 use crate::scenario::Scenario;
 
 /// Energy-aware trajectory and beamforming planner for UAV-enabled ISAC.
@@ -284,18 +285,161 @@ pub fn plan_scheme(sc: &Scenario, scheme: Scheme) -> Result<Plan> {
     plan_scheme_with(sc, scheme, &|_: &str| {})
 }
 
+/// Progress callback: one line per solver step (the CLI prints them on stderr).
+pub type Progress<'a> = &'a (dyn Fn(&str) + Sync);
+
 /// [`plan_scheme`] with a progress callback (one line per solver step).
 pub fn plan_scheme_with(sc: &Scenario, scheme: Scheme, progress: Progress) -> Result<Plan> {
-    match scheme {
-        Scheme::Heuristic => planner::plan_heuristic(sc, progress),
-        Scheme::Proposed => planner::plan_proposed(sc, progress),
-        Scheme::Baseline1 => planner::plan_baseline1(sc, progress),
-        Scheme::Baseline2 => planner::plan_baseline2(sc, progress),
-        Scheme::Best => planner::plan_best(sc, progress),
-        Scheme::All => Err(Error::BadInput(
-            "--scheme all is a set of plans; plan each scheme on its own".into(),
-        )),
-    }
+    use crate::scheme::Scheme as S;
+    let scheme = match scheme {
+        Scheme::Heuristic => S::Heuristic,
+        Scheme::Proposed => S::Proposed,
+        Scheme::Baseline1 => S::Baseline1,
+        Scheme::Baseline2 => S::Baseline2,
+        Scheme::Best => S::Best,
+        Scheme::All => {
+            return Err(Error::BadInput(
+                "--scheme all is a set of plans; plan each scheme on its own".into(),
+            ))
+        }
+    };
+    let observer = FnObserver::new(|e: &Event| {
+        for line in progress_lines(e) {
+            progress(&line);
+        }
+    });
+    planner::plan(sc, scheme, &observer)
+}
+
+/// The progress lines of a planner event, as the CLI printed them before
+/// the observer (none for the events it did not print).
+// For the app helper: the CLI observer's text, to be moved there.
+fn progress_lines(e: &Event) -> Vec<String> {
+    use crate::scheme::Scheme as S;
+    let verdict = |ok: bool| if ok { "accepted" } else { "rejected" };
+    let line = match e {
+        Event::InitialPoint {
+            scheme: S::Heuristic,
+            objective_w,
+        } => format!("heuristic trajectory, maximum-ratio beams: {objective_w:.4} W"),
+        Event::InitialPoint {
+            scheme,
+            objective_w,
+        } => format!("{scheme}: initial point {objective_w:.4} W"),
+        Event::ScaRound {
+            round,
+            objective_w,
+            solver_iterations,
+            seconds,
+            ..
+        } => format!(
+            "P2 round {round}: {objective_w:.6} W ({solver_iterations} solver iterations, {seconds:.2} s)"
+        ),
+        Event::AlternationRound {
+            scheme,
+            round,
+            phase: Phase::P2,
+            accepted,
+            candidate_w,
+            inner_steps,
+            seconds,
+            ..
+        } => format!(
+            "{scheme} round {round}: P2 {candidate_w:.4} W ({inner_steps} SCA rounds, {seconds:.1} s) {}",
+            verdict(*accepted)
+        ),
+        Event::AlternationRound {
+            scheme,
+            round,
+            phase: Phase::P4,
+            accepted,
+            candidate_w,
+            inner_steps,
+            inner_accepted,
+            ..
+        } => format!(
+            "{scheme} round {round}: P4 {candidate_w:.4} W ({inner_accepted} of {inner_steps} steps accepted) {}",
+            verdict(*accepted)
+        ),
+        Event::InitialCandidates {
+            scheme: S::Best,
+            candidates,
+        } => match candidates.as_slice() {
+            [a, b, ..] if matches!(a.kind, InitialKind::Arcs { .. }) => format!(
+                "initial point: arcs ({:.4} W) beat straight legs ({:.4} W)",
+                a.objective_w, b.objective_w
+            ),
+            _ => return Vec::new(),
+        },
+        Event::InitialCandidates { candidates, .. } => {
+            let Some(c0) = candidates.first() else {
+                return Vec::new();
+            };
+            let tried: Vec<String> = candidates
+                .iter()
+                .map(|c| format!("{} {:.4} W", c.kind, c.objective_w))
+                .collect();
+            format!(
+                "initial point: {} ({:.4} W; candidates: {})",
+                c0.kind,
+                c0.objective_w,
+                tried.join(", ")
+            )
+        }
+        Event::Recovered {
+            scheme,
+            recovery,
+            cause,
+        } => {
+            let cause = cause.as_deref().unwrap_or_default();
+            match recovery {
+                Recovery::KeptP4Plan { round } => {
+                    format!("{scheme} round {round}: P2 failed ({cause}); keeping the P4 plan")
+                }
+                Recovery::NextInitialPoint => {
+                    format!("{scheme}: Algorithm 1 failed from this initial point: {cause}")
+                }
+                Recovery::MaximumRatioBeams => {
+                    format!("{scheme}: {cause}; keeping maximum-ratio beams, P4 on the path")
+                }
+                Recovery::ProposedPlan if cause.is_empty() => format!(
+                    "{scheme}: the searched start ended above the proposed plan; kept the proposed plan"
+                ),
+                Recovery::ProposedPlan => {
+                    format!("{scheme}: the searched start failed ({cause}); kept the proposed plan")
+                }
+            }
+        }
+        Event::PathFixed { scheme, vertices } => {
+            format!("{scheme}: fixed path via users and targets ({vertices} vertices)")
+        }
+        Event::SearchChose {
+            order,
+            extra_hover,
+            moves,
+            propulsion_w,
+            seconds,
+            same_as_heuristic,
+        } => {
+            let mut lines = vec![format!(
+                "best: outer search chose order {order:?}, extra hover {extra_hover:?}, {moves} slot move(s): propulsion {propulsion_w:.4} W ({seconds:.1} s)"
+            )];
+            if *same_as_heuristic {
+                lines.push("best: the search kept the heuristic's choices; Algorithm 1 from them is the proposed plan".into());
+            }
+            return lines;
+        }
+        Event::Finished {
+            scheme: S::Baseline1,
+            objective_w,
+        } => format!("baseline1: {objective_w:.4} W"),
+        Event::Finished {
+            scheme: S::Baseline2,
+            objective_w,
+        } => format!("baseline2: arcs at v_max, zero-forcing beams {objective_w:.4} W"),
+        _ => return Vec::new(),
+    };
+    vec![line]
 }
 
 #[allow(clippy::too_many_arguments)]

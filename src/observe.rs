@@ -89,6 +89,63 @@ pub enum Event {
         objective_w: f64,
         /// Whether the round's result was taken.
         accepted: bool,
+        /// The exact objective of the round's result, taken or not, W.
+        candidate_w: f64,
+        /// P2's SCA rounds, or P4's trust-region steps.
+        inner_steps: usize,
+        /// How many of P4's trust-region steps were accepted (P2: its SCA rounds).
+        inner_accepted: usize,
+        /// Wall time of the round's P2 or P4 solve, s.
+        seconds: f64,
+    },
+    /// The initial points of Algorithm 1 (or of `best`'s searched start)
+    /// were evaluated; they are listed best first, the first is taken.
+    InitialCandidates {
+        /// The scheme being solved.
+        scheme: Scheme,
+        /// Every feasible candidate with its exact objective, best first.
+        candidates: Vec<InitialCandidate>,
+    },
+    /// A scheme's step failed or did not help, and the scheme went on
+    /// without it (what it did instead is `recovery`).
+    Recovered {
+        /// The scheme being solved.
+        scheme: Scheme,
+        /// What the scheme did instead.
+        recovery: Recovery,
+        /// The failure's message, for display only (None: the step's
+        /// result was feasible but worse).
+        cause: Option<String>,
+    },
+    /// Baseline 1's fixed path is known.
+    PathFixed {
+        /// The scheme being solved.
+        scheme: Scheme,
+        /// Vertices of the polyline, start and end included.
+        vertices: usize,
+    },
+    /// `best`'s outer search chose its discrete choices.
+    SearchChose {
+        /// The target order (None: the shortest path's).
+        order: Option<Vec<usize>>,
+        /// Hover slots per target above the fewest that meet C4.
+        extra_hover: Vec<usize>,
+        /// Slot moves between legs.
+        moves: usize,
+        /// The chosen trajectory's average propulsion power, W.
+        propulsion_w: f64,
+        /// Wall time of the search, s.
+        seconds: f64,
+        /// Whether the choice is the heuristic's own (then Algorithm 1
+        /// from it is the proposed plan).
+        same_as_heuristic: bool,
+    },
+    /// A scheme finished with a feasible plan.
+    Finished {
+        /// The scheme.
+        scheme: Scheme,
+        /// The plan's average power, W.
+        objective_w: f64,
     },
     /// A candidate of a search (an initial point, an order of `best`).
     Candidate {
@@ -104,6 +161,66 @@ pub enum Event {
         /// The certified lower bound on the average power, W.
         lower_bound_w: f64,
     },
+}
+
+/// How an initial point of Algorithm 1 was built (step 1, which the paper
+/// leaves open).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum InitialKind {
+    /// The heuristic's straight legs through the targets.
+    StraightViaTargets,
+    /// The same legs lengthened into arcs flown near `speed_mps`.
+    Arcs {
+        /// The arcs' cruise speed, m/s.
+        speed_mps: f64,
+    },
+    /// The heuristic's straight legs through the users and the targets.
+    StraightViaUsersAndTargets,
+}
+
+impl std::fmt::Display for InitialKind {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            InitialKind::StraightViaTargets => f.write_str("straight legs through the targets"),
+            InitialKind::Arcs { speed_mps } => {
+                write!(f, "legs lengthened into arcs flown near {speed_mps:.2} m/s")
+            }
+            InitialKind::StraightViaUsersAndTargets => {
+                f.write_str("straight legs through the users and the targets")
+            }
+        }
+    }
+}
+
+/// One initial point of Algorithm 1 and its exact objective.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct InitialCandidate {
+    /// How it was built.
+    pub kind: InitialKind,
+    /// Its average power, W.
+    pub objective_w: f64,
+}
+
+/// What a scheme did when one of its steps failed or did not help
+/// ([`Event::Recovered`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(tag = "recovery", rename_all = "snake_case")]
+pub enum Recovery {
+    /// The P2 after a P4 round failed: the alternation ends with that
+    /// round's P4 plan.
+    KeptP4Plan {
+        /// The alternation round.
+        round: usize,
+    },
+    /// Algorithm 1 failed from an initial point: the next one is tried.
+    NextInitialPoint,
+    /// Baseline 1's P2 failed: the maximum-ratio beams are kept and only
+    /// the speed profile along the path is optimised.
+    MaximumRatioBeams,
+    /// `best`'s searched start failed or ended above the proposed plan:
+    /// the proposed plan is kept.
+    ProposedPlan,
 }
 
 /// A solve was stopped because its observer asked it to.
@@ -222,8 +339,13 @@ mod tests {
     fn fn_observer_receives_events_and_stops_on_cancel() {
         let seen = Mutex::new(Vec::new());
         let token = CancelToken::new();
-        let obs = FnObserver::with_cancel(|e: &Event| seen.lock().unwrap().push(e.clone()), token.clone());
-        let ev = Event::LowerBound { lower_bound_w: 129.636 };
+        let obs = FnObserver::with_cancel(
+            |e: &Event| seen.lock().unwrap().push(e.clone()),
+            token.clone(),
+        );
+        let ev = Event::LowerBound {
+            lower_bound_w: 129.636,
+        };
         obs.observe(&ev);
         assert!(!obs.should_stop());
         token.cancel();

@@ -11,6 +11,9 @@
 //! whose length is the profile's distance. The radius is kept above
 //! c²/(0.75·a_max), so the turn and the ramp together stay within C9.
 
+use nalgebra::Vector2;
+
+use crate::optimize::geometry::{point, vec2};
 use crate::optimize::heuristic::Trajectory;
 
 /// Share of a_max used by the ramps (the rest is left to the turn).
@@ -49,26 +52,28 @@ pub fn half_angle(chord: f64, length: f64) -> f64 {
 /// The point at arc length s along the arc from a to b with half-angle φ,
 /// bulging to the left of a→b when `left` (a straight line when φ = 0).
 pub fn arc_point(a: [f64; 2], b: [f64; 2], phi: f64, left: bool, s: f64, length: f64) -> [f64; 2] {
-    let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
-    let chord = (dx * dx + dy * dy).sqrt();
+    let (va, vb) = (vec2(a), vec2(b));
+    let ab = vb - va;
+    let chord = ab.norm();
     if phi <= 1e-9 || chord <= 0.0 {
         let f = if length > 0.0 { s / length } else { 0.0 };
-        return [a[0] + f * dx, a[1] + f * dy];
+        return point(va + ab * f);
     }
-    let e = [dx / chord, dy / chord];
-    let nrm = if left { [-e[1], e[0]] } else { [e[1], -e[0]] };
+    let e = ab / chord;
+    let nrm = if left {
+        Vector2::new(-e.y, e.x)
+    } else {
+        Vector2::new(e.y, -e.x)
+    };
     let r = chord / (2.0 * phi.sin());
-    let mid = [0.5 * (a[0] + b[0]), 0.5 * (a[1] + b[1])];
-    let c = [
-        mid[0] - nrm[0] * r * phi.cos(),
-        mid[1] - nrm[1] * r * phi.cos(),
-    ];
-    let start = (a[1] - c[1]).atan2(a[0] - c[0]);
+    let mid = (va + vb) * 0.5;
+    let c = mid - nrm * r * phi.cos();
+    let start = (a[1] - c.y).atan2(a[0] - c.x);
     // Turning from a towards the apex c + r·n: right-hand (clockwise) when
     // the bulge is on the left.
     let sign = if left { -1.0 } else { 1.0 };
     let ang = start + sign * (s / r);
-    [c[0] + r * ang.cos(), c[1] + r * ang.sin()]
+    point(c + Vector2::new(ang.cos(), ang.sin()) * r)
 }
 
 /// The legs (first slot, slot count) of a trajectory: maximal runs of
@@ -78,10 +83,7 @@ pub fn legs(traj: &Trajectory) -> Vec<(usize, usize)> {
     let mut i = 0;
     let n = traj.velocities.len();
     while i < n {
-        let moving = |j: usize| {
-            let v = traj.velocities[j];
-            v[0] * v[0] + v[1] * v[1] > 1e-18
-        };
+        let moving = |j: usize| vec2(traj.velocities[j]).norm_squared() > 1e-18;
         if moving(i) {
             let s = i;
             while i < n && moving(i) {
@@ -117,7 +119,7 @@ pub fn lengthen(
         } else {
             end
         };
-        let chord = ((b[0] - a[0]).powi(2) + (b[1] - a[1]).powi(2)).sqrt();
+        let chord = (vec2(b) - vec2(a)).norm();
         let dist = |c: f64| ramp_profile(m, c, dv).iter().sum::<f64>() * dt;
         // The lowest cruise speed that covers the chord: if even `cruise`
         // cannot, leave this leg as it is.
@@ -164,10 +166,7 @@ pub fn lengthen(
         *pts.last_mut().expect("m ≥ 1") = b;
         for j in 0..m {
             out.positions[s0 + j] = pts[j];
-            out.velocities[s0 + j] = [
-                (pts[j + 1][0] - pts[j][0]) / dt,
-                (pts[j + 1][1] - pts[j][1]) / dt,
-            ];
+            out.velocities[s0 + j] = point((vec2(pts[j + 1]) - vec2(pts[j])) / dt);
         }
     }
     out

@@ -10,15 +10,17 @@
 //! C9/C10 exactly: legs are straight, and at a user corner both adjacent slots
 //! fly the same speed c with 2c·sin(φ/2) ≤ a_max·δt.
 
+use itertools::Itertools;
 use num_complex::Complex64;
 
-use crate::error::{Error, Result};
 use crate::decision::Decision;
+use crate::error::{Error, Result};
 use crate::model::channel::{rate, sinr, steering_vector_cos, user_channel};
 use crate::model::horizontal_distance;
 use crate::model::power::min_power_speed;
 use crate::model::sensing::snr_scale;
 use crate::model::CVec;
+use crate::optimize::geometry::{direction, point, vec2};
 use crate::scenario::Scenario;
 
 /// Which points the heuristic path visits between start and end.
@@ -78,29 +80,15 @@ pub fn shortest_order(start: [f64; 2], end: [f64; 2], points: &[[f64; 2]]) -> Ve
         s + horizontal_distance(prev, end)
     };
     if n <= 8 {
+        // Every permutation, in lexicographic order (the identity first); a
+        // later one replaces the best only if it is shorter by 1e-12 m.
         let mut best: Vec<usize> = (0..n).collect();
         let mut best_len = len(&best);
-        let mut perm: Vec<usize> = (0..n).collect();
-        // Heap's algorithm over all permutations.
-        let mut c = vec![0usize; n];
-        let mut i = 0;
-        while i < n {
-            if c[i] < i {
-                if i % 2 == 0 {
-                    perm.swap(0, i);
-                } else {
-                    perm.swap(c[i], i);
-                }
-                let l = len(&perm);
-                if l < best_len - 1e-12 {
-                    best_len = l;
-                    best = perm.clone();
-                }
-                c[i] += 1;
-                i = 0;
-            } else {
-                c[i] = 0;
-                i += 1;
+        for perm in (0..n).permutations(n) {
+            let l = len(&perm);
+            if l < best_len - 1e-12 {
+                best_len = l;
+                best = perm;
             }
         }
         return best;
@@ -288,15 +276,6 @@ fn min_slots(
     })
 }
 
-fn unit(a: [f64; 2], b: [f64; 2]) -> [f64; 2] {
-    let d = horizontal_distance(a, b);
-    if d <= 1e-12 {
-        [0.0, 0.0]
-    } else {
-        [(b[0] - a[0]) / d, (b[1] - a[1]) / d]
-    }
-}
-
 /// The heuristic trajectory and sensing schedule through `via` (see the module docs).
 pub fn heuristic_trajectory(sc: &Scenario, via: Via) -> Result<Trajectory> {
     heuristic_trajectory_with(sc, via, &Choice::default())
@@ -378,15 +357,36 @@ pub fn heuristic_path(sc: &Scenario, via: Via) -> Result<Vec<[f64; 2]>> {
         .collect())
 }
 
-/// [`heuristic_trajectory`] with the discrete choices given.
+/// [`heuristic_trajectory`] with the discrete choices given: the polyline
+/// ([`via_nodes`]), each target's hover slots, the slots of each leg
+/// (cruise as near the power-minimising speed as the budget allows, spare
+/// slots to the fastest legs, then `choice.moves`), each leg's speed
+/// profile, and the slots assembled.
 pub fn heuristic_trajectory_with(sc: &Scenario, via: Via, choice: &Choice) -> Result<Trajectory> {
-    let nodes = via_nodes(sc, via, choice)?;
+    let legs = Legs::new(sc, via_nodes(sc, via, choice)?);
+    let hover = hover_counts(sc, choice)?;
+    let hover_total: usize = hover.iter().map(|h| h.0).sum();
+    if hover_total > legs.n_total {
+        return Err(Error::Infeasible(format!(
+            "the targets need {hover_total} hover slots in all, the mission has only N = {}",
+            legs.n_total
+        )));
+    }
+    let budget = legs.n_total - hover_total;
+    let fastest = legs.fastest();
+    if fastest.iter().sum::<usize>() > budget {
+        return Err(legs.out_of_reach(&fastest, &hover, hover_total));
+    }
+    let (mut m, cruise) = legs.cruise_slots(budget, &fastest);
+    legs.spread_spare(&mut m, budget)?;
+    legs.apply_moves(&mut m, &choice.moves)?;
+    let speeds = legs.speed_profiles(&m, cruise)?;
+    legs.assemble(&speeds, &hover)
+}
 
-    let dt = sc.dt();
-    let a = sc.uav.a_max_mps2 * dt; // a_max·δt, the largest speed change per slot (C9)
-    let v_max = sc.uav.v_max_mps;
-    let n_total = sc.n_slots();
-
+/// Each target's hover slots (the fewest that meet C4, plus the choice's
+/// extra ones) and covariance scale ([`hover_slots`]), within C6.
+fn hover_counts(sc: &Scenario, choice: &Choice) -> Result<Vec<(usize, f64)>> {
     let mut hover = vec![(0usize, 1.0f64); sc.e()];
     for (e, h) in hover.iter_mut().enumerate() {
         *h = hover_slots(sc, e)?;
@@ -398,258 +398,305 @@ pub fn heuristic_trajectory_with(sc: &Scenario, via: Via, choice: &Choice) -> Re
             )));
         }
     }
-    let hover_total: usize = hover.iter().map(|h| h.0).sum();
-    if hover_total > n_total {
-        return Err(Error::Infeasible(format!(
-            "the targets need {hover_total} hover slots in all, the mission has only N = {n_total}"
-        )));
-    }
-    let budget = n_total - hover_total;
+    Ok(hover)
+}
 
-    let legs: Vec<(usize, usize)> = (0..nodes.len() - 1).map(|i| (i, i + 1)).collect();
-    let lens: Vec<f64> = legs
-        .iter()
-        .map(|&(i, j)| horizontal_distance(nodes[i].p, nodes[j].p))
-        .collect();
-    // Corner speed limit c_geom at node i (2c sin(φ/2) ≤ a).
-    let corner_limit = |i: usize| -> f64 {
-        let d1 = unit(nodes[i - 1].p, nodes[i].p);
-        let d2 = unit(nodes[i].p, nodes[i + 1].p);
-        let dx = [d2[0] - d1[0], d2[1] - d1[1]];
-        let two_sin = (dx[0] * dx[0] + dx[1] * dx[1]).sqrt(); // = 2 sin(φ/2)
+/// The legs of the heuristic's polyline (leg li from node li to li + 1)
+/// with the kinematic limits they are flown under.
+struct Legs<'a> {
+    sc: &'a Scenario,
+    nodes: Vec<Node>,
+    /// (first node, last node) of each leg.
+    legs: Vec<(usize, usize)>,
+    /// Each leg's length, m.
+    lens: Vec<f64>,
+    dt: f64,
+    /// a_max·δt, the largest speed change per slot (C9).
+    a: f64,
+    v_max: f64,
+    /// N, the mission's slots.
+    n_total: usize,
+}
+
+impl<'a> Legs<'a> {
+    fn new(sc: &'a Scenario, nodes: Vec<Node>) -> Legs<'a> {
+        let legs: Vec<(usize, usize)> = (0..nodes.len() - 1).map(|i| (i, i + 1)).collect();
+        let lens = legs
+            .iter()
+            .map(|&(i, j)| horizontal_distance(nodes[i].p, nodes[j].p))
+            .collect();
+        let dt = sc.dt();
+        Legs {
+            sc,
+            nodes,
+            legs,
+            lens,
+            dt,
+            a: sc.uav.a_max_mps2 * dt,
+            v_max: sc.uav.v_max_mps,
+            n_total: sc.n_slots(),
+        }
+    }
+
+    /// Corner speed limit c_geom at node i (2c sin(φ/2) ≤ a).
+    fn corner_limit(&self, i: usize) -> f64 {
+        let d1 = vec2(direction(self.nodes[i - 1].p, self.nodes[i].p));
+        let d2 = vec2(direction(self.nodes[i].p, self.nodes[i + 1].p));
+        let two_sin = (d2 - d1).norm(); // = 2 sin(φ/2)
         if two_sin <= 1e-12 {
-            v_max
+            self.v_max
         } else {
-            (a / two_sin).min(v_max)
+            (self.a / two_sin).min(self.v_max)
         }
-    };
-    let boundary = |node: usize, corner_speed: f64| -> Boundary {
-        match nodes[node].kind {
-            NodeKind::Start => Boundary::AtMost(if sc.mission.start_at_rest { a } else { v_max }),
-            NodeKind::End => Boundary::AtMost(if sc.mission.end_at_rest { a } else { v_max }),
+    }
+
+    /// How a leg's slot next to `node` is tied to it, with the corner speed
+    /// `corner_speed` at a user corner.
+    fn boundary(&self, node: usize, corner_speed: f64) -> Boundary {
+        let (a, v_max, mission) = (self.a, self.v_max, &self.sc.mission);
+        match self.nodes[node].kind {
+            NodeKind::Start => Boundary::AtMost(if mission.start_at_rest { a } else { v_max }),
+            NodeKind::End => Boundary::AtMost(if mission.end_at_rest { a } else { v_max }),
             NodeKind::Target(_) => Boundary::AtMost(a),
-            NodeKind::User => Boundary::Exact(corner_speed.min(corner_limit(node))),
+            NodeKind::User => Boundary::Exact(corner_speed.min(self.corner_limit(node))),
         }
-    };
-    let slots_for = |v: f64| -> Option<Vec<usize>> {
-        legs.iter()
-            .zip(&lens)
+    }
+
+    /// The fewest slots of each leg at cruise speed ≤ `v` (None if a leg
+    /// cannot be flown in N slots).
+    fn slots_for(&self, v: f64) -> Option<Vec<usize>> {
+        self.legs
+            .iter()
+            .zip(&self.lens)
+            .map(|(&(i, j), &l)| self.min_slots_at(l, v, i, j, v))
+            .collect()
+    }
+
+    fn min_slots_at(&self, len: f64, v: f64, i: usize, j: usize, corner: f64) -> Option<usize> {
+        min_slots(
+            len,
+            self.dt,
+            v,
+            self.boundary(i, corner),
+            self.boundary(j, corner),
+            self.a,
+            self.v_max,
+            self.n_total,
+        )
+    }
+
+    /// Fewest slots per leg at v_max; a leg that needs more than N counts as N + 1.
+    fn fastest(&self) -> Vec<usize> {
+        self.legs
+            .iter()
+            .zip(&self.lens)
             .map(|(&(i, j), &l)| {
-                min_slots(l, dt, v, boundary(i, v), boundary(j, v), a, v_max, n_total)
+                self.min_slots_at(l, self.v_max, i, j, self.v_max)
+                    .unwrap_or(self.n_total + 1)
             })
             .collect()
-    };
+    }
 
-    let (v_star, _) = min_power_speed(&sc.uav.rotor, v_max);
-    // Fewest slots per leg at v_max; a leg that needs more than N counts as N + 1.
-    let fastest: Vec<usize> = legs
-        .iter()
-        .zip(&lens)
-        .map(|(&(i, j), &l)| {
-            min_slots(
-                l,
-                dt,
-                v_max,
-                boundary(i, v_max),
-                boundary(j, v_max),
-                a,
-                v_max,
-                n_total,
-            )
-            .unwrap_or(n_total + 1)
-        })
-        .collect();
-    if fastest.iter().sum::<usize>() > budget {
-        // Name the first target that cannot be reached in time.
+    /// The error when even v_max does not reach the end within T: it names
+    /// the first target that cannot be reached in time, else the end point.
+    fn out_of_reach(&self, fastest: &[usize], hover: &[(usize, f64)], hover_total: usize) -> Error {
+        let (sc, n_total) = (self.sc, self.n_total);
         let mut used = 0usize;
-        for (li, &(_, j)) in legs.iter().enumerate() {
+        for (li, &(_, j)) in self.legs.iter().enumerate() {
             used += fastest[li];
-            if let NodeKind::Target(e) = nodes[j].kind {
+            if let NodeKind::Target(e) = self.nodes[j].kind {
                 used += hover[e].0;
                 if used > n_total {
                     let t = &sc.targets[e];
-                    return Err(Error::Infeasible(format!(
+                    return Error::Infeasible(format!(
                         "target {} at {:?} is out of reach within T = {} s: flying at v_max = {} m/s \
                          (a_max = {} m/s²) along the shortest path and hovering {} slot(s) for sensing \
                          needs {} slots up to it",
-                        t.name, t.position, sc.mission.duration_s, v_max, sc.uav.a_max_mps2, hover[e].0, used
-                    )));
+                        t.name, t.position, sc.mission.duration_s, self.v_max, sc.uav.a_max_mps2, hover[e].0, used
+                    ));
                 }
             }
         }
-        return Err(Error::Infeasible(format!(
+        Error::Infeasible(format!(
             "the end point {:?} is out of reach within T = {} s: the shortest path through the targets at v_max = {} m/s \
              with {} hover slots needs {} slots, N = {n_total}",
             sc.mission.end,
             sc.mission.duration_s,
-            v_max,
+            self.v_max,
             hover_total,
             fastest.iter().sum::<usize>() + hover_total
-        )));
+        ))
     }
-    // Cruise as near v* as the budget allows.
-    let mut cruise = v_star;
-    let mut m = slots_for(v_star).unwrap_or_else(|| fastest.clone());
-    if m.iter().sum::<usize>() > budget {
-        let (mut lo, mut hi) = (v_star, v_max);
-        m = fastest.clone();
-        for _ in 0..60 {
-            let mid = 0.5 * (lo + hi);
-            match slots_for(mid) {
-                Some(s) if s.iter().sum::<usize>() <= budget => {
-                    hi = mid;
-                    m = s;
+
+    /// Each leg's slots and the cruise speed: the power-minimising speed v*
+    /// if the budget allows it, else the lowest speed in [v*, v_max] whose
+    /// slots fit (bisection).
+    fn cruise_slots(&self, budget: usize, fastest: &[usize]) -> (Vec<usize>, f64) {
+        let (v_star, _) = min_power_speed(&self.sc.uav.rotor, self.v_max);
+        let mut cruise = v_star;
+        let mut m = self.slots_for(v_star).unwrap_or_else(|| fastest.to_vec());
+        if m.iter().sum::<usize>() > budget {
+            let (mut lo, mut hi) = (v_star, self.v_max);
+            m = fastest.to_vec();
+            for _ in 0..60 {
+                let mid = 0.5 * (lo + hi);
+                match self.slots_for(mid) {
+                    Some(s) if s.iter().sum::<usize>() <= budget => {
+                        hi = mid;
+                        m = s;
+                    }
+                    _ => lo = mid,
                 }
-                _ => lo = mid,
+            }
+            cruise = hi;
+        }
+        (m, cruise)
+    }
+
+    /// Spreads the spare slots of the budget over the legs that fly fastest.
+    fn spread_spare(&self, m: &mut [usize], budget: usize) -> Result<()> {
+        let lens = &self.lens;
+        let mut spare = budget - m.iter().sum::<usize>();
+        let movable: Vec<usize> = (0..self.legs.len()).filter(|&i| lens[i] > 1e-9).collect();
+        if movable.is_empty() && spare > 0 {
+            return Err(Error::Infeasible(
+                "start, targets and end coincide and no leg can absorb the spare time; hovering longer than the sensing slots is not modelled".into(),
+            ));
+        }
+        while spare > 0 {
+            let Some(&i) = movable
+                .iter()
+                .max_by(|&&x, &&y| (lens[x] / m[x] as f64).total_cmp(&(lens[y] / m[y] as f64)))
+            else {
+                break;
+            };
+            m[i] += 1;
+            spare -= 1;
+        }
+        Ok(())
+    }
+
+    /// Moves one slot per (from, to) between legs (the outer search's choice).
+    fn apply_moves(&self, m: &mut [usize], moves: &[(usize, usize)]) -> Result<()> {
+        for &(from, to) in moves {
+            if from >= m.len() || to >= m.len() || m[from] <= 1 || self.lens[to] <= 1e-9 {
+                return Err(Error::BadInput(format!(
+                    "cannot move a slot from leg {from} to leg {to}"
+                )));
+            }
+            m[from] -= 1;
+            m[to] += 1;
+        }
+        Ok(())
+    }
+
+    /// Leg li's speed profile with the given corner speeds at its ends.
+    fn leg_profile(&self, li: usize, m: &[usize], corner_speed: &[f64]) -> Option<Vec<f64>> {
+        let (i, j) = self.legs[li];
+        leg_speeds(
+            self.lens[li],
+            m[li],
+            self.dt,
+            self.boundary(i, corner_speed[i]),
+            self.boundary(j, corner_speed[j]),
+            self.a,
+            self.v_max,
+        )
+    }
+
+    /// Per-leg speeds; corners at the slower adjacent leg's mean speed, and
+    /// where a leg has no profile, both its corners slowed to a/2 (any turn
+    /// is then within a_max) and the previous leg's profile redone.
+    fn speed_profiles(&self, m: &[usize], cruise: f64) -> Result<Vec<Vec<f64>>> {
+        let n_nodes = self.nodes.len();
+        let mean = |li: usize| {
+            if m[li] == 0 {
+                cruise
+            } else {
+                self.lens[li] / (m[li] as f64 * self.dt)
+            }
+        };
+        let mut corner_speed: Vec<f64> = (0..n_nodes)
+            .map(|i| {
+                if i == 0 || i == n_nodes - 1 {
+                    0.0
+                } else {
+                    mean(i - 1).min(mean(i)).min(self.corner_limit(i))
+                }
+            })
+            .collect();
+        let mut speeds: Vec<Vec<f64>> = Vec::with_capacity(self.legs.len());
+        for (li, &(i, j)) in self.legs.iter().enumerate() {
+            let mut got = self.leg_profile(li, m, &corner_speed);
+            if got.is_none() {
+                corner_speed[i] = corner_speed[i].min(0.5 * self.a);
+                corner_speed[j] = corner_speed[j].min(0.5 * self.a);
+                if li > 0 {
+                    speeds[li - 1] = self
+                        .leg_profile(li - 1, m, &corner_speed)
+                        .ok_or_else(|| Error::Internal(format!("leg {li} has no speed profile")))?;
+                }
+                got = self.leg_profile(li, m, &corner_speed);
+            }
+            speeds.push(got.ok_or_else(|| {
+                Error::Internal(format!(
+                    "leg {} ({} m in {} slots) has no speed profile",
+                    li + 1,
+                    self.lens[li],
+                    m[li]
+                ))
+            })?);
+        }
+        Ok(speeds)
+    }
+
+    /// The slots: each leg at its speeds, then the hover at its end node if
+    /// it is a target; positions from the legs' nodes (exact at every node,
+    /// no drift) and velocities re-derived from them (C8 holds exactly).
+    fn assemble(&self, speeds: &[Vec<f64>], hover: &[(usize, f64)]) -> Result<Trajectory> {
+        let (n_total, dt, nodes) = (self.n_total, self.dt, &self.nodes);
+        let mut velocities = Vec::with_capacity(n_total);
+        let mut sensing = Vec::with_capacity(n_total);
+        let mut positions = Vec::with_capacity(n_total);
+        for (li, &(i, j)) in self.legs.iter().enumerate() {
+            let d = vec2(direction(nodes[i].p, nodes[j].p));
+            let mut s = 0.0;
+            for &u in &speeds[li] {
+                velocities.push(point(d * u));
+                sensing.push(None);
+                positions.push(point(vec2(nodes[i].p) + d * s));
+                s += u * dt;
+            }
+            if let NodeKind::Target(e) = nodes[j].kind {
+                for _ in 0..hover[e].0 {
+                    velocities.push([0.0, 0.0]);
+                    sensing.push(Some(e));
+                }
+                positions.extend(std::iter::repeat_n(nodes[j].p, hover[e].0));
             }
         }
-        cruise = hi;
-    }
-    // Spread the spare slots over the legs that fly fastest.
-    let mut spare = budget - m.iter().sum::<usize>();
-    let movable: Vec<usize> = (0..legs.len()).filter(|&i| lens[i] > 1e-9).collect();
-    if movable.is_empty() && spare > 0 {
-        return Err(Error::Infeasible(
-            "start, targets and end coincide and no leg can absorb the spare time; hovering longer than the sensing slots is not modelled".into(),
-        ));
-    }
-    while spare > 0 {
-        let &i = movable
-            .iter()
-            .max_by(|&&x, &&y| (lens[x] / m[x] as f64).total_cmp(&(lens[y] / m[y] as f64)))
-            .expect("a leg");
-        m[i] += 1;
-        spare -= 1;
-    }
-    for &(from, to) in &choice.moves {
-        if from >= m.len() || to >= m.len() || m[from] <= 1 || lens[to] <= 1e-9 {
-            return Err(Error::BadInput(format!(
-                "cannot move a slot from leg {from} to leg {to}"
+        if velocities.len() != n_total {
+            return Err(Error::Internal(format!(
+                "heuristic made {} slots, N = {n_total}",
+                velocities.len()
             )));
         }
-        m[from] -= 1;
-        m[to] += 1;
-    }
-
-    // Per-leg speeds; corners at the slower adjacent leg's mean speed.
-    let mean = |li: usize| {
-        if m[li] == 0 {
-            cruise
-        } else {
-            lens[li] / (m[li] as f64 * dt)
-        }
-    };
-    let mut corner_speed: Vec<f64> = (0..nodes.len())
-        .map(|i| {
-            if i == 0 || i == nodes.len() - 1 {
-                0.0
+        for n in 0..n_total {
+            let next = if n + 1 < n_total {
+                positions[n + 1]
             } else {
-                mean(i - 1).min(mean(i)).min(corner_limit(i))
+                self.sc.mission.end
+            };
+            if sensing[n].is_none() {
+                velocities[n] = point((vec2(next) - vec2(positions[n])) / dt);
             }
+        }
+        Ok(Trajectory {
+            positions,
+            velocities,
+            sensing,
         })
-        .collect();
-    let mut speeds: Vec<Vec<f64>> = Vec::with_capacity(legs.len());
-    for (li, &(i, j)) in legs.iter().enumerate() {
-        let mut got = leg_speeds(
-            lens[li],
-            m[li],
-            dt,
-            boundary(i, corner_speed[i]),
-            boundary(j, corner_speed[j]),
-            a,
-            v_max,
-        );
-        if got.is_none() {
-            // Slow both corners to a/2: any turn is then within a_max.
-            corner_speed[i] = corner_speed[i].min(0.5 * a);
-            corner_speed[j] = corner_speed[j].min(0.5 * a);
-            if li > 0 {
-                let (pi, pj) = legs[li - 1];
-                speeds[li - 1] = leg_speeds(
-                    lens[li - 1],
-                    m[li - 1],
-                    dt,
-                    boundary(pi, corner_speed[pi]),
-                    boundary(pj, corner_speed[pj]),
-                    a,
-                    v_max,
-                )
-                .ok_or_else(|| Error::Internal(format!("leg {li} has no speed profile")))?;
-            }
-            got = leg_speeds(
-                lens[li],
-                m[li],
-                dt,
-                boundary(i, corner_speed[i]),
-                boundary(j, corner_speed[j]),
-                a,
-                v_max,
-            );
-        }
-        speeds.push(got.ok_or_else(|| {
-            Error::Internal(format!(
-                "leg {} ({} m in {} slots) has no speed profile",
-                li + 1,
-                lens[li],
-                m[li]
-            ))
-        })?);
     }
-
-    // Assemble slots: leg, then hover at its end node if it is a target.
-    let mut velocities = Vec::with_capacity(n_total);
-    let mut sensing = Vec::with_capacity(n_total);
-    for (li, &(i, j)) in legs.iter().enumerate() {
-        let d = unit(nodes[i].p, nodes[j].p);
-        for &u in &speeds[li] {
-            velocities.push([d[0] * u, d[1] * u]);
-            sensing.push(None);
-        }
-        if let NodeKind::Target(e) = nodes[j].kind {
-            for _ in 0..hover[e].0 {
-                velocities.push([0.0, 0.0]);
-                sensing.push(Some(e));
-            }
-        }
-    }
-    if velocities.len() != n_total {
-        return Err(Error::Internal(format!(
-            "heuristic made {} slots, N = {n_total}",
-            velocities.len()
-        )));
-    }
-    // Positions from the legs' nodes (exact at every node, no drift).
-    let mut positions = Vec::with_capacity(n_total);
-    for (li, &(i, j)) in legs.iter().enumerate() {
-        let d = unit(nodes[i].p, nodes[j].p);
-        let mut s = 0.0;
-        for &u in &speeds[li] {
-            positions.push([nodes[i].p[0] + d[0] * s, nodes[i].p[1] + d[1] * s]);
-            s += u * dt;
-        }
-        if let NodeKind::Target(e) = nodes[j].kind {
-            positions.extend(std::iter::repeat_n(nodes[j].p, hover[e].0));
-        }
-    }
-    // Velocities consistent with the exact node positions (C8 holds exactly).
-    for n in 0..n_total {
-        let next = if n + 1 < n_total {
-            positions[n + 1]
-        } else {
-            sc.mission.end
-        };
-        if sensing[n].is_none() {
-            velocities[n] = [
-                (next[0] - positions[n][0]) / dt,
-                (next[1] - positions[n][1]) / dt,
-            ];
-        }
-    }
-    Ok(Trajectory {
-        positions,
-        velocities,
-        sensing,
-    })
 }
 
 /// Beamformers for a fixed trajectory: in sensing slots, the whole

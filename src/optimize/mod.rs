@@ -4,10 +4,12 @@
 
 pub mod arcs;
 pub mod beamforming;
+pub mod cancel;
 pub mod conic;
+pub mod geometry;
 pub mod heuristic;
 pub mod p2_slots;
-pub mod trajectory;
+pub mod p4;
 pub mod zero_forcing;
 
 #[cfg(test)]

@@ -1,0 +1,135 @@
+//! What P4 returns: one typed outcome per trust-region step and why the
+//! loop stopped.
+
+use std::fmt;
+
+use crate::decision::Decision;
+use crate::evaluate::Violation;
+
+/// The outcome of one trust-region step of P4.
+#[derive(Debug, Clone, PartialEq)]
+pub enum StepOutcome {
+    /// The candidate is feasible and not worse: it became the current plan.
+    Accepted {
+        /// Its exact objective, W.
+        objective_w: f64,
+        /// The gain against the previous plan, W (≥ 0).
+        gain_w: f64,
+    },
+    /// The candidate is feasible but its exact objective is larger.
+    Worse {
+        /// Its exact objective, W.
+        objective_w: f64,
+    },
+    /// The exact evaluator found the candidate infeasible.
+    Infeasible {
+        /// The first violated constraint.
+        violation: Violation,
+    },
+    /// The candidate could not be evaluated.
+    EvaluationFailed {
+        /// The evaluator's error, for reports.
+        message: String,
+    },
+    /// The conic solve ended with a status other than Solved.
+    SolverFailed {
+        /// The solver's error (statuses and settings of every attempt), for reports.
+        // TODO(merge): the typed `SolverFailure` of `Error::Solver`.
+        failure: String,
+    },
+}
+
+impl StepOutcome {
+    /// The candidate's exact objective, W, when it was feasible.
+    pub fn objective_w(&self) -> Option<f64> {
+        match self {
+            StepOutcome::Accepted { objective_w, .. } | StepOutcome::Worse { objective_w } => {
+                Some(*objective_w)
+            }
+            _ => None,
+        }
+    }
+
+    /// Whether the step was taken.
+    pub fn accepted(&self) -> bool {
+        matches!(self, StepOutcome::Accepted { .. })
+    }
+}
+
+impl fmt::Display for StepOutcome {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            StepOutcome::Accepted { .. } => f.write_str("accepted"),
+            StepOutcome::Worse { .. } => f.write_str("worse than the current plan"),
+            StepOutcome::Infeasible { violation } => write!(f, "infeasible: {violation}"),
+            StepOutcome::EvaluationFailed { message } => {
+                write!(f, "evaluation failed: {message}")
+            }
+            StepOutcome::SolverFailed { failure } => f.write_str(failure),
+        }
+    }
+}
+
+/// One P4 solve of the trust-region loop.
+#[derive(Debug, Clone)]
+pub struct P4Step {
+    /// What became of the step's candidate.
+    pub outcome: StepOutcome,
+    /// The trust radius of the step, m.
+    pub trust_radius_m: f64,
+    /// Wall time of the step (assembly, solve, exact evaluation), s.
+    pub seconds: f64,
+    /// Clarabel's solve time of this step, s.
+    pub solver_seconds: f64,
+}
+
+impl P4Step {
+    /// The exact objective of the candidate (None if the solve or the
+    /// evaluation failed, or the candidate was infeasible).
+    pub fn objective_w(&self) -> Option<f64> {
+        self.outcome.objective_w()
+    }
+
+    /// Whether the step was taken.
+    pub fn accepted(&self) -> bool {
+        self.outcome.accepted()
+    }
+}
+
+/// Why P4's trust-region loop stopped.
+// TODO(merge): the shared `Termination` enum once it is merged.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum P4Termination {
+    /// An accepted step gained less than [`P4Options::rel_tol`](crate::optimize::p4::P4Options::rel_tol).
+    Converged,
+    /// [`P4Options::max_steps`](crate::optimize::p4::P4Options::max_steps) solves were made.
+    StepLimit,
+    /// The trust radius fell below [`P4Options::min_radius_m`](crate::optimize::p4::P4Options::min_radius_m)
+    /// (every recent step was rejected).
+    TrustRegionCollapsed,
+}
+
+/// What P4 returns: the best decision found (the input if no step was accepted).
+#[derive(Debug, Clone)]
+pub struct P4Result {
+    /// The best decision found.
+    pub decision: Decision,
+    /// Its exact objective, W.
+    pub objective_w: f64,
+    /// Every step, in order.
+    pub steps: Vec<P4Step>,
+    /// Why the loop stopped.
+    pub termination: P4Termination,
+}
+
+impl P4Result {
+    /// How many steps were accepted.
+    pub fn accepted_steps(&self) -> usize {
+        self.steps.iter().filter(|s| s.accepted()).count()
+    }
+
+    /// Clarabel's time over every step, s.
+    pub fn solver_seconds(&self) -> f64 {
+        self.steps.iter().map(|s| s.solver_seconds).sum()
+    }
+}

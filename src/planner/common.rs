@@ -1,0 +1,77 @@
+//! What every scheme shares: a decision finished into a plan the evaluator
+//! accepts, P2's solve report, and the cancellation rule (an error caused by
+//! a cancellation is the cancellation).
+
+use crate::decision::{finish_plan, Decision};
+use crate::error::{Error, Result};
+use crate::evaluate::Evaluation;
+use crate::observe::Observer;
+use crate::optimize::beamforming::P2Result;
+use crate::optimize::cancel::cancelled;
+use crate::plan::{Plan, SolveReport};
+use crate::scenario::Scenario;
+
+/// The solve report of a P2 result.
+pub fn p2_report(r: &P2Result) -> SolveReport {
+    let mut notes = vec![format!(
+        "P2: {} SCA round(s), {} PSD cones after the presolve, {:.2} s",
+        r.rounds.len(),
+        r.n_psd_cones,
+        r.seconds
+    )];
+    notes.extend(r.notes.iter().cloned());
+    if r.raw_rank_one_worst_ratio < 0.999 {
+        notes.push(format!(
+            "the solver's raw W had rank-one ratio {:.4} (interior-point centre of the optimal face); the signal-preserving rank reduction w = W h/sqrt(h^H W h) keeps every user's signal, lowers interference and power, so the beams are an optimal rank-one solution of the relaxation",
+            r.raw_rank_one_worst_ratio
+        ));
+    }
+    if !r.randomised_slots.is_empty() {
+        notes.push(format!(
+            "Gaussian randomisation in slots {:?} (rank-one ratio below 0.999)",
+            r.randomised_slots
+        ));
+    }
+    SolveReport {
+        rank_one_worst_ratio: Some(r.rank_one_worst_ratio),
+        raw_rank_one_worst_ratio: Some(r.raw_rank_one_worst_ratio),
+        randomised_slots: r.randomised_slots.clone(),
+        solver_statuses: r.rounds.iter().map(|_| "Solved".to_string()).collect(),
+        solver_seconds: Some(p2_solver_seconds(r)),
+        notes,
+    }
+}
+
+/// Clarabel's time in a P2 result, s.
+pub fn p2_solver_seconds(r: &P2Result) -> f64 {
+    r.rounds.iter().map(|x| x.solver_seconds).sum()
+}
+
+/// Adds `s` seconds of Clarabel's time to the report.
+pub fn add_solver_seconds(report: &mut SolveReport, s: f64) {
+    *report.solver_seconds.get_or_insert(0.0) += s;
+}
+
+/// Finishes a decision into a plan, failing if the evaluator rejects it.
+pub fn finish_checked(sc: &Scenario, scheme: &str, d: &Decision) -> Result<(Plan, Evaluation)> {
+    let (plan, ev) = finish_plan(sc, scheme, d)?;
+    if !ev.feasible() {
+        return Err(Error::Internal(format!(
+            "the {scheme} plan is not feasible: {}",
+            plan.violations.join("; ")
+        )));
+    }
+    Ok((plan, ev))
+}
+
+/// A failed step's error `e`, to be handled by the scheme (`Ok(e)`), unless
+/// the observer asked the solve to stop: then the failure is the
+/// cancellation's consequence, and the cancelled solve's error is returned
+/// (`Err`), so that no scheme goes on with a fallback after a cancellation.
+pub fn unless_cancelled(observer: &dyn Observer, e: Error) -> Result<Error> {
+    // TODO(merge): also `Error::Cancelled` itself.
+    match crate::observe::checkpoint(observer) {
+        Ok(()) => Ok(e),
+        Err(c) => Err(cancelled(c)),
+    }
+}
