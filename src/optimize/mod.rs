@@ -3,11 +3,13 @@
 //! and the baselines' pieces (arcs, zero-forcing).
 
 pub mod arcs;
+pub mod cancel;
 pub mod conic;
+pub mod geometry;
 pub mod heuristic;
 pub mod p2;
+pub mod p4;
 pub mod termination;
-pub mod trajectory;
 pub mod zero_forcing;
 
 #[cfg(test)]
