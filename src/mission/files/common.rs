@@ -13,7 +13,9 @@ use crate::scenario::Origin;
 /// that reads the core error's fields.
 pub(crate) fn core_error(path: &Path, e: crate::error::Error) -> MissionError {
     match e {
-        crate::error::Error::Io { path, source } => MissionError::Io { path, source },
+        crate::error::Error::Io(crate::util::IoError { path, source }) => {
+            MissionError::Io { path, source }
+        }
         other => MissionError::BadFile {
             path: path.to_path_buf(),
             message: other.to_string(),
