@@ -17,6 +17,23 @@ use isac_planner::planner::plan;
 use isac_planner::scenario::Scenario;
 use isac_planner::scheme::Scheme;
 
+/// The proposed plan's average power, W, pinned (1e-4 relative) so that a
+/// quality regression shows here too; scale-n300 is pinned only here, since
+/// its solve takes minutes (tests/it/pinned.rs pins the other scenarios).
+/// Measured before the redesign of issue 14 (main at 48d1099).
+const PINNED_W: &[(&str, f64)] = &[("paper-fig3", 129.847_371_908), ("scale-n300", 127.448_9)];
+
+/// Whether `objective_w` is the pinned value of `name` (or none is pinned).
+fn as_pinned(name: &str, objective_w: f64) -> bool {
+    match PINNED_W.iter().find(|(n, _)| *n == name) {
+        Some((_, want)) if ((objective_w - want) / want).abs() > 1e-4 => {
+            println!("{name}: REGRESSION: {objective_w:.6} W, pinned {want:.6} W");
+            false
+        }
+        _ => true,
+    }
+}
+
 fn run(name: &str, repeats: usize) -> bool {
     let path = Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("missions")
@@ -61,6 +78,9 @@ fn run(name: &str, repeats: usize) -> bool {
                     100.0 * plan.gap_to_bound.unwrap_or(f64::NAN)
                 );
                 walls.push(wall);
+                if !as_pinned(name, plan.average_power_w) {
+                    return false;
+                }
                 // The last run's plan, for `isac-planner evaluate`.
                 let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("target/bench-plans");
                 let file = dir.join(format!("{name}-proposed.json"));

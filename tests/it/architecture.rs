@@ -10,7 +10,8 @@ use std::path::{Path, PathBuf};
 /// The layers, upstream first. A top-level module may use the modules of
 /// earlier layers and its own files; modules of one layer never use each other.
 const LAYERS: &[&[&str]] = &[
-    &["util", "scheme", "observe"],
+    &["util", "scheme"],
+    &["observe"],
     &["scenario"],
     &["error"],
     &["model"],
@@ -24,7 +25,6 @@ const LAYERS: &[&[&str]] = &[
     &["link"],
     &["flight"],
     &["figures"],
-    &["service"],
     &["app"],
 ];
 
@@ -133,11 +133,8 @@ fn expand(prefix: &[String], tree: &str, out: &mut Vec<Vec<String>>) {
 /// Every path of `crate::`, `super::` and `self::` that `src` names, made
 /// absolute (without the leading `crate`).
 fn paths_of(src: &Source) -> Vec<Vec<String>> {
-    let base: Vec<String> = if src.is_dir_module {
-        src.module.clone()
-    } else {
-        src.module[..src.module.len().saturating_sub(1)].to_vec()
-    };
+    // `self` is the file's own module; `super` its parent.
+    let base: Vec<String> = src.module.clone();
     let absolute = |path: &[String]| -> Option<Vec<String>> {
         match path.first().map(String::as_str) {
             Some("crate") => Some(path[1..].to_vec()),
@@ -155,9 +152,35 @@ fn paths_of(src: &Source) -> Vec<Vec<String>> {
         }
     };
     let mut out = Vec::new();
-    let code = &src.code;
+    // Inline test modules (`#[cfg(test)] mod tests { use super::*; … }`) sit
+    // one module deeper than the file: their `crate::` paths are checked as
+    // the file's, their `super::` paths stay inside the file's module.
+    let (main_code, test_code) = match src.code.find("#[cfg(test)]") {
+        Some(i) => src.code.split_at(i),
+        None => (src.code.as_str(), ""),
+    };
+    collect(main_code, true, &absolute, &mut out);
+    collect(test_code, false, &absolute, &mut out);
+    out
+}
+
+/// The absolute paths of `code` (`use` trees and inline paths) into `out`;
+/// `super::` and `self::` paths only when `relative` (see [`paths_of`]).
+fn collect(
+    code: &str,
+    relative: bool,
+    absolute: &dyn Fn(&[String]) -> Option<Vec<String>>,
+    out: &mut Vec<Vec<String>>,
+) {
+    let absolute = |path: &[String]| -> Option<Vec<String>> {
+        match path.first().map(String::as_str) {
+            Some("crate") => absolute(path),
+            _ if relative => absolute(path),
+            _ => None,
+        }
+    };
     // `use` statements (possibly over several lines).
-    let mut rest = code.as_str();
+    let mut rest = code;
     let mut outside_use = String::new();
     while let Some(i) = find_word(rest, "use") {
         outside_use.push_str(&rest[..i]);
@@ -190,7 +213,6 @@ fn paths_of(src: &Source) -> Vec<Vec<String>> {
             s = &s[i + key.len()..];
         }
     }
-    out
 }
 
 fn is_ident(c: char) -> bool {
