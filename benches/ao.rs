@@ -9,10 +9,30 @@
 //! The last run's plan is written to target/bench-plans/NAME-proposed.json.
 
 use std::path::Path;
+use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Instant;
 
-use isac_planner::planner::plan_proposed;
+use isac_planner::observe::{Event, FnObserver, Phase};
+use isac_planner::planner::plan;
 use isac_planner::scenario::Scenario;
+use isac_planner::scheme::Scheme;
+
+/// The proposed plan's average power, W, pinned (1e-4 relative) so that a
+/// quality regression shows here too; scale-n300 is pinned only here, since
+/// its solve takes minutes (tests/it/pinned.rs pins the other scenarios).
+/// Measured before the redesign of issue 14 (main at 48d1099).
+const PINNED_W: &[(&str, f64)] = &[("paper-fig3", 129.847_371_908), ("scale-n300", 127.448_9)];
+
+/// Whether `objective_w` is the pinned value of `name` (or none is pinned).
+fn as_pinned(name: &str, objective_w: f64) -> bool {
+    match PINNED_W.iter().find(|(n, _)| *n == name) {
+        Some((_, want)) if ((objective_w - want) / want).abs() > 1e-4 => {
+            println!("{name}: REGRESSION: {objective_w:.6} W, pinned {want:.6} W");
+            false
+        }
+        _ => true,
+    }
+}
 
 fn run(name: &str, repeats: usize) -> bool {
     let path = Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -28,18 +48,28 @@ fn run(name: &str, repeats: usize) -> bool {
     let mut walls = Vec::with_capacity(repeats);
     for rep in 0..repeats {
         let t = Instant::now();
-        // Progress on stderr (the n300 solve takes minutes).
-        let res = plan_proposed(&sc, &|m: &str| eprintln!("{name}: {m}"));
+        // Progress on stderr (the n300 solve takes minutes); the AO rounds
+        // are the alternation's P4 rounds.
+        let p4_rounds = AtomicUsize::new(0);
+        let observer = FnObserver::new(|e: &Event| {
+            if matches!(
+                e,
+                Event::AlternationRound {
+                    phase: Phase::P4,
+                    ..
+                }
+            ) {
+                p4_rounds.fetch_add(1, Ordering::Relaxed);
+            }
+            eprintln!("{name}: {e:?}");
+        });
+        let res = plan(&sc, Scheme::Proposed, &observer);
         let wall = t.elapsed().as_secs_f64();
         match res {
             Ok(plan) => {
                 let report = plan.report.clone().unwrap_or_default();
                 let solver = report.solver_seconds.unwrap_or(0.0);
-                let rounds = plan
-                    .iterations
-                    .iter()
-                    .filter(|i| i.step.as_deref().is_some_and(|s| s.contains(": P4")))
-                    .count();
+                let rounds = p4_rounds.load(Ordering::Relaxed);
                 println!(
                     "{name}: run {}/{repeats}: {wall:.2} s wall, {rounds} AO round(s), Clarabel {solver:.2} s, rest {:.2} s; {:.4} W, gap to bound {:.3} %",
                     rep + 1,
@@ -48,6 +78,9 @@ fn run(name: &str, repeats: usize) -> bool {
                     100.0 * plan.gap_to_bound.unwrap_or(f64::NAN)
                 );
                 walls.push(wall);
+                if !as_pinned(name, plan.average_power_w) {
+                    return false;
+                }
                 // The last run's plan, for `isac-planner evaluate`.
                 let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("target/bench-plans");
                 let file = dir.join(format!("{name}-proposed.json"));

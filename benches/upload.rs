@@ -15,7 +15,10 @@
 //! the tight timings of the tests (300 ms / 60 ms here, the fake re-requesting
 //! after 100 ms) and once with the spec's defaults.
 
-#[path = "../tests/common/mod.rs"]
+// The integration tests' helpers (the built binary, the fake autopilot);
+// this bench uses a part of them.
+#[path = "../tests/it/common.rs"]
+#[allow(dead_code)]
 mod common;
 
 use std::time::{Duration, Instant};
@@ -121,7 +124,8 @@ fn main() {
                 let reps = (reps / case.reps_div).max(1);
                 let mut times = Vec::with_capacity(reps);
                 rt.block_on(async {
-                    let link = Link::connect(LinkConfig::new(fake.url())).await.unwrap();
+                    let address = fake.url().parse().unwrap();
+                    let link = Link::connect(LinkConfig::new(address)).await.unwrap();
                     for _ in 0..reps {
                         let t0 = Instant::now();
                         upload_and_verify(&link, items, &case.cfg)

@@ -7,6 +7,7 @@ use clap::builder::PossibleValue;
 use clap::{Args, Parser, Subcommand, ValueEnum};
 
 use crate::figures::sweep::SnrSweep;
+use crate::link::LinkAddress;
 use crate::mission::{Autopilot, ExportFormat, Finish};
 use crate::scheme::Scheme;
 
@@ -119,9 +120,8 @@ pub struct PlanArgs {
     pub plots: bool,
     /// Upload and verify the plan's mission to the vehicle at this MAVLink URL
     /// (default link settings; use `upload` for signing and timings).
-    // TODO(link): a `link::LinkAddress` parsed by its clap value parser.
-    #[arg(long, value_name = "URL")]
-    pub upload: Option<String>,
+    #[arg(long, value_name = "URL", value_parser = clap::value_parser!(LinkAddress))]
+    pub upload: Option<LinkAddress>,
 }
 
 /// `export PLAN --format F --autopilot A -o FILE ...`.
@@ -259,9 +259,8 @@ pub struct FlyArgs {
 pub struct LinkOpts {
     /// The vehicle's MAVLink URL: udpout:HOST:PORT (we send to it),
     /// udpin:HOST:PORT (we bind, it sends to us) or tcpout:HOST:PORT.
-    // TODO(link): a `link::LinkAddress` parsed by its clap value parser.
-    #[arg(long, value_name = "URL")]
-    pub connect: String,
+    #[arg(long, value_name = "URL", value_parser = clap::value_parser!(LinkAddress))]
+    pub connect: LinkAddress,
     /// MAVLink 2 signing: a file holding the 32-byte secret key. Every outgoing
     /// message is signed; unsigned or wrongly signed incoming ones are dropped.
     #[arg(long, value_name = "FILE")]
@@ -289,9 +288,9 @@ pub struct LinkOpts {
 
 impl LinkOpts {
     /// The defaults, for `url` (what `plan --upload URL` uses).
-    pub fn with_url(url: &str) -> LinkOpts {
+    pub fn with_address(address: LinkAddress) -> LinkOpts {
         LinkOpts {
-            connect: url.to_string(),
+            connect: address,
             signing_key: None,
             target_system: None,
             heartbeat_timeout: 5.0,

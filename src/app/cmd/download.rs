@@ -8,7 +8,7 @@
 //! are written as JSON `null`, which the reader does not take back (a known
 //! limit).
 
-use super::vehicle::{autopilot_of, block_on, link_config, transfer_config};
+use super::vehicle::{block_on, link_config, transfer_config};
 use crate::app::args::DownloadArgs;
 use crate::app::error::AppError;
 use crate::app::progress::TransferBars;
@@ -22,7 +22,7 @@ pub fn run(a: &DownloadArgs, quiet: bool) -> Result<(), AppError> {
     let cfg = transfer_config(&a.link)?;
     block_on(async {
         let l = Link::connect(link_config(&a.link, a.autopilot)?).await?;
-        let flavor = a.autopilot.or_else(|| autopilot_of(l.vehicle().flavor));
+        let flavor = a.autopilot.or(l.vehicle().flavor);
         let mut bars = TransferBars::new(quiet);
         let r = download_mission_with_progress(&l, &cfg, &mut |p| bars.update(p)).await;
         bars.finish();

@@ -25,7 +25,6 @@ use std::path::{Path, PathBuf};
 
 use rayon::prelude::*;
 
-use super::plan::plan_scheme;
 use crate::app::args::{FiguresArgs, SchemeArg};
 use crate::app::error::AppError;
 use crate::app::progress::SweepProgress;
@@ -257,11 +256,10 @@ fn write_scenarios(sc: &Scenario, out: &Path, points: &[f64]) -> Result<(), AppE
 /// Plans every job on the rayon pool, with a bar of plans made.
 fn plan_all(jobs: &[Job], quiet: bool) -> Vec<Result<Plan>> {
     let progress = SweepProgress::new(jobs.len(), quiet);
-    // TODO(traj): pass `&progress` as the jobs' observer once the planner takes one.
     let results = jobs
         .par_iter()
         .map(|job| {
-            let r = plan_scheme(&job.scenario, job.scheme, &|_: &str| {});
+            let r = crate::planner::plan(&job.scenario, job.scheme, &progress);
             progress.job_done();
             r
         })

@@ -44,8 +44,8 @@ use crate::app::args::FlyArgs;
 use crate::app::error::AppError;
 use crate::app::progress::flight_bar;
 use crate::flight::{report, FlightEnd, FlightReport, ReportConfig, TrackSample};
-use crate::link::command::{auto_mission_mode_params, command_long, CommandConfig, Messages};
-use crate::link::{Flavor, Link, LinkError, TransferConfig};
+use crate::link::command::{auto_mission_mode_params, command_long, CommandConfig};
+use crate::link::{Link, LinkError, Messages, TransferConfig};
 use crate::mission::geodesy::e7_to_deg;
 use crate::mission::{build_mission, wgs84_to_enu, Autopilot, Mission, MissionOptions};
 use crate::plan::Plan;
@@ -331,7 +331,7 @@ fn verdict(r: &FlightReport, stop: Stop) -> Result<(), AppError> {
 }
 
 /// Requests position telemetry, arms, selects the mission mode, starts.
-async fn start_mission(l: &Link, rx: &mut Messages, flavor: Flavor) -> Result<(), AppError> {
+async fn start_mission(l: &Link, rx: &mut Messages, flavor: Option<Autopilot>) -> Result<(), AppError> {
     let cc = CommandConfig::default();
     let mut ignore = |_: &MavHeader, _: &MavMessage| {};
     if let Err(e) = command_long(

@@ -11,22 +11,10 @@ use crate::error::Result;
 use crate::figures::plan_plots::write_plan_plots;
 use crate::mission::{build_mission, export_all, MissionOptions};
 use crate::plan::Plan;
-use crate::planner::{self, Progress};
+use crate::planner;
 use crate::scenario::Scenario;
 use crate::scheme::Scheme;
 use crate::util::create_dir_all;
-
-/// Plans one scheme; `progress` receives the planner's progress.
-// TODO(traj): the planner's own dispatcher and an `&dyn Observer` once merged.
-pub fn plan_scheme(sc: &Scenario, scheme: Scheme, progress: Progress) -> Result<Plan> {
-    match scheme {
-        Scheme::Heuristic => planner::plan_heuristic(sc, progress),
-        Scheme::Proposed => planner::plan_proposed(sc, progress),
-        Scheme::Baseline1 => planner::plan_baseline1(sc, progress),
-        Scheme::Baseline2 => planner::plan_baseline2(sc, progress),
-        Scheme::Best => planner::plan_best(sc, progress),
-    }
-}
 
 /// The plans a `--scheme` makes, each with the stem of its file in `--out`:
 /// `plan` for one scheme; for `all` the paper's three, `plan-<scheme>`.
@@ -68,13 +56,11 @@ pub fn run(a: &PlanArgs, quiet: bool) -> Result<(), AppError> {
 /// the end.
 fn make_plans(sc: &Scenario, a: &PlanArgs, quiet: bool) -> Result<Vec<Plan>, AppError> {
     let progress = CliProgress::new(quiet);
-    // TODO(traj): pass `&progress` itself once the planner reports events.
-    let lines = |line: &str| progress.line(line);
     let runs = runs(a.scheme);
     let mut plans = Vec::with_capacity(runs.len());
     let mut failed: Option<AppError> = None;
     for (s, stem) in &runs {
-        let plan = match plan_scheme(sc, *s, &lines) {
+        let plan = match planner::plan(sc, *s, &progress) {
             Ok(p) => p,
             Err(e) if runs.len() > 1 => {
                 eprintln!("error: {s}: {e}");

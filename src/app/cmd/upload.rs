@@ -9,13 +9,13 @@
 
 use std::path::Path;
 
-use super::vehicle::{block_on, flavor_of, link_config, transfer_config, vehicle_autopilot};
+use super::vehicle::{block_on, link_config, transfer_config, vehicle_autopilot};
 use crate::app::args::{LinkOpts, UploadArgs};
 use crate::app::error::AppError;
 use crate::app::progress::TransferBars;
 use crate::error::Error;
 use crate::link::{
-    upload_and_verify_with_progress, upload_mission_with_progress, Flavor, Link, LinkError,
+    upload_and_verify_with_progress, upload_mission_with_progress, flavor_of, Link, LinkAddress, LinkError,
     Operation, Progress, TransferConfig,
 };
 use crate::mission::{
@@ -53,10 +53,10 @@ pub fn run(a: &UploadArgs, quiet: bool) -> Result<(), AppError> {
 pub fn upload_plan(
     plan: &Plan,
     autopilot: Autopilot,
-    url: &str,
+    address: &LinkAddress,
     quiet: bool,
 ) -> Result<(), AppError> {
-    let opts = LinkOpts::with_url(url);
+    let opts = LinkOpts::with_address(address.clone());
     let cfg = transfer_config(&opts)?;
     let mission = build_mission(plan, &MissionOptions::for_autopilot(autopilot))?;
     block_on(async {
@@ -95,8 +95,8 @@ pub async fn send_mission(
     quiet: bool,
 ) -> Result<(), AppError> {
     let v = l.vehicle().clone();
-    let announced = Flavor::from_autopilot(v.autopilot);
-    if announced != Flavor::Generic && announced != flavor_of(mission.autopilot) {
+    let announced = flavor_of(v.autopilot);
+    if announced.is_some_and(|a| a != mission.autopilot) {
         tracing::warn!(
             "the vehicle announces {:?} but the mission is for {}",
             v.autopilot,
@@ -127,7 +127,7 @@ pub async fn send_mission(
         },
     ) = &result
     {
-        if l.vehicle().flavor == Flavor::ArduPilot {
+        if l.vehicle().flavor == Some(Autopilot::Ardupilot) {
             // ArduPilot writes items as they arrive (PX4 keeps the old mission
             // until the final ACK): say so next to the error.
             eprintln!(

@@ -15,7 +15,7 @@ use std::time::Duration;
 
 use crate::app::args::LinkOpts;
 use crate::app::error::AppError;
-use crate::link::{Flavor, LinkConfig, TransferConfig, VehicleInfo};
+use crate::link::{LinkConfig, TransferConfig, VehicleInfo};
 use crate::mission::Autopilot;
 use crate::util::read;
 
@@ -52,8 +52,8 @@ pub fn link_config(opts: &LinkOpts, autopilot: Option<Autopilot>) -> Result<Link
         target_system: opts.target_system,
         heartbeat_timeout: Duration::from_secs_f64(t),
         signing_key,
-        flavor: autopilot.map(flavor_of),
-        ..LinkConfig::new(&opts.connect)
+        flavor: autopilot,
+        ..LinkConfig::new(opts.connect.clone())
     })
 }
 
@@ -69,27 +69,10 @@ pub fn read_signing_key(path: &Path) -> Result<[u8; 32], AppError> {
     })
 }
 
-/// The link's flavour of a mission flavour.
-pub fn flavor_of(a: Autopilot) -> Flavor {
-    match a {
-        Autopilot::Ardupilot => Flavor::ArduPilot,
-        Autopilot::Px4 => Flavor::Px4,
-    }
-}
-
-/// The autopilot a vehicle's heartbeat announces, if it is one we know.
-pub fn autopilot_of(f: Flavor) -> Option<Autopilot> {
-    match f {
-        Flavor::ArduPilot => Some(Autopilot::Ardupilot),
-        Flavor::Px4 => Some(Autopilot::Px4),
-        Flavor::Generic => None,
-    }
-}
-
 /// The mission flavour of `vehicle`, or bad input (exit 2) when its
 /// heartbeat announces neither ArduPilot nor PX4.
 pub fn vehicle_autopilot(vehicle: &VehicleInfo) -> Result<Autopilot, AppError> {
-    autopilot_of(vehicle.flavor).ok_or_else(|| {
+    vehicle.flavor.ok_or_else(|| {
         AppError::bad_input(format!(
             "the vehicle announces autopilot {:?}: say which mission flavour it takes with --autopilot ardupilot|px4",
             vehicle.autopilot
@@ -128,19 +111,11 @@ mod tests {
 
     #[test]
     fn link_options_checked() {
-        let mut o = LinkOpts::with_url("udpout:127.0.0.1:14550");
+        let mut o = LinkOpts::with_address("udpout:127.0.0.1:14550".parse().unwrap());
         assert_eq!(transfer_config(&o).unwrap(), TransferConfig::default());
         o.heartbeat_timeout = f64::NAN;
         assert_eq!(link_config(&o, None).unwrap_err().exit_code(), 2);
         o.timeout_ms = 0;
         assert_eq!(transfer_config(&o).unwrap_err().exit_code(), 2);
-    }
-
-    #[test]
-    fn flavours_map_both_ways() {
-        for a in [Autopilot::Ardupilot, Autopilot::Px4] {
-            assert_eq!(autopilot_of(flavor_of(a)), Some(a));
-        }
-        assert_eq!(autopilot_of(Flavor::Generic), None);
     }
 }

@@ -1,0 +1,637 @@
+//! One SCA round of P2 (Section III-A) solved by decomposition over the
+//! time slots (Dantzig–Wolfe), for long missions where the joint SDP is too
+//! large for Clarabel (scale-n300: ~1280 PSD cones of 16×16, 10–60 s per
+//! interior-point iteration).
+//!
+//! Structure used: in one SCA round P2 is convex, and its slots couple only
+//! through C2c's K average-rate rows, C4's E accumulated-SNR rows and C6's
+//! E slot counts. C4 and C6 involve only the slots that may sense (the
+//! presolve's candidates), so those slots — the *core* — stay together in a
+//! small master problem; every other slot is a communication-only slot that
+//! touches the rest of the problem through its K per-slot rates r_k[n] alone.
+//!
+//! - **Master** (restricted): the core slots' full P2 blocks, plus for each
+//!   communication slot n a convex combination Σ_j θ_{n,j} = 1 of known
+//!   solutions ("columns") of its slot problem, and the K rate rows
+//!   Σ_core r + Σ_{n,j} θ_{n,j} r^{(n,j)} + σ_k ≥ N R_k (σ_k ≥ 0 an elastic
+//!   slack at a large cost, so the master is feasible from the first column).
+//!   Its duals λ_k on the rate rows price a nat of user k's rate.
+//! - **Pricing**: for each communication slot, independently (in parallel),
+//!   min cost_n(x) − Σ_k λ_k r_k[n] over that slot's P2 blocks — a small SDP
+//!   with K PSD cones. Its optimum minus the best known column's value is the
+//!   slot's reduced cost rc_n ≤ 0; a column with rc_n < 0 is added.
+//! - **Bounds**: the master's objective is an upper bound on the round's
+//!   optimum (its solution is feasible: a convex combination of feasible
+//!   points of a convex set), master + Σ_n rc_n a lower bound (Lagrangian
+//!   duality); stop when they are within `rel_gap`.
+//!
+//! The round's solution is written back in the joint problem's layout
+//! ([`Layout`]), so the SCA update, the rank-one extraction and every report
+//! are the same as for the joint solve.
+
+use std::time::Instant;
+
+use num_complex::Complex64;
+use rayon::prelude::*;
+
+use crate::error::{Error, Result, SolverFailure};
+use crate::model::CMat;
+use crate::observe::{checkpoint, Event, Observer};
+use crate::optimize::conic::{nonneg_block, zero_block, Affine, ConicProblem, HermVar};
+use crate::optimize::p2::blocks::{aux_scales, c2c_sum_block};
+use crate::optimize::p2::geometry::Geometry;
+use crate::optimize::p2::layout::{
+    c2c_target, push_sensing_rows, push_slot, Layout, P2Frame, RoundData, SlotVars,
+};
+use crate::optimize::p2::point::ScaPoint;
+
+/// Options of the slot decomposition.
+#[derive(Debug, Clone)]
+pub struct SlotOptions {
+    /// Largest number of master/pricing iterations per SCA round.
+    pub max_iterations: usize,
+    /// Stop when (upper − lower bound) ≤ this × the transmit part of the
+    /// objective (the C11b penalty, a constant at binary α, left out).
+    pub rel_gap: f64,
+}
+
+impl Default for SlotOptions {
+    fn default() -> Self {
+        SlotOptions {
+            max_iterations: 60,
+            rel_gap: 1e-7,
+        }
+    }
+}
+
+/// A known solution of one communication slot's problem: its variables (the
+/// slot's range, from 0), its share of the objective and its rates (nats).
+#[derive(Debug, Clone)]
+pub struct Column {
+    /// The slot's variables (its range, from 0).
+    pub x: Vec<f64>,
+    /// Its share of the objective (objective units).
+    pub cost: f64,
+    /// Its rates r_k[n], nats.
+    pub r: Vec<f64>,
+}
+
+impl Column {
+    /// cost − λ·r, the column's value in the Lagrangian at prices λ.
+    pub fn value(&self, lambda: &[f64]) -> f64 {
+        self.cost - self.r.iter().zip(lambda).map(|(r, l)| r * l).sum::<f64>()
+    }
+}
+
+/// Where a round starts: every slot's covariances W_k[n] (the previous
+/// round's solution, or the initial plan's beams), and the previous prices.
+#[derive(Debug, Clone)]
+pub struct SlotWarmStart {
+    /// W_k[n] per slot and user, W.
+    pub covariances: Vec<Vec<CMat>>,
+    /// The previous round's rate prices λ_k (None in round 1).
+    pub lambda: Option<Vec<f64>>,
+}
+
+/// One SCA round solved by decomposition.
+#[derive(Debug, Clone)]
+pub struct SlotRound {
+    /// The solution in the joint problem's layout.
+    pub x: Vec<f64>,
+    /// The joint problem's layout.
+    pub lay: Layout,
+    /// PSD cones of the joint problem (for reports).
+    pub n_psd_cones: usize,
+    /// The last master's rate prices λ_k.
+    pub lambda: Vec<f64>,
+    /// Master/pricing iterations.
+    pub iterations: usize,
+    /// Clarabel iterations over all master and pricing solves.
+    pub solver_iterations: u32,
+    /// Wall time spent in Clarabel (s): the master solves, plus each
+    /// parallel pricing batch's wall time, capped by its summed solve times
+    /// (the batch is Clarabel but for ~1 % assembly; summing the threads'
+    /// times would count the parallel pricing twice on two cores).
+    pub solver_seconds: f64,
+    /// (upper − lower)/|upper| at the end (None if a pricing solve failed
+    /// in the last iteration, so no lower bound is known).
+    pub rel_gap: Option<f64>,
+    /// Pricing failures and an iteration limit, for the result's notes.
+    pub notes: Vec<String>,
+}
+
+/// (core, communication): the slots that may sense (they carry C4/C6
+/// terms and stay in the master) and every other slot.
+pub fn split_slots(geo: &Geometry) -> (Vec<usize>, Vec<usize>) {
+    (0..geo.hbar.len()).partition(|&s| !geo.candidates[s].is_empty())
+}
+
+/// A slot's share of the objective, Σ_k ω_n Tr(W'_k)/(N·unit), read from
+/// `x` (the slot's variables at `sv`'s indices).
+pub fn slot_cost(sv: &SlotVars, fr: &P2Frame, slot: usize, x: &[f64]) -> f64 {
+    sv.w.iter().map(|w| w.trace().eval(x)).sum::<f64>() * fr.units[slot]
+        / (fr.n as f64 * fr.obj_unit)
+}
+
+/// Pricing: min cost_n − Σ_k λ_k r_k[n] over slot n's P2 blocks (objective
+/// multiplied by N for Clarabel, which sees O(1) numbers then).
+pub fn price_slot(rd: &RoundData, slot: usize, lambda: &[f64]) -> Result<Priced> {
+    let fr = rd.frame;
+    let mut p = ConicProblem::new();
+    let sv = push_slot(&mut p, rd.sc, rd.geo, rd.point, fr, slot);
+    for (&r, l) in sv.r.iter().zip(lambda) {
+        p.q[r] -= l;
+    }
+    for q in p.q.iter_mut() {
+        *q *= fr.n as f64;
+    }
+    let sol = p.solve(&format!("P2 slot {} pricing", slot + 1), rd.settings)?;
+    let col = Column {
+        cost: slot_cost(&sv, fr, slot, &sol.x),
+        r: sv.r.iter().map(|&i| sol.x[i]).collect(),
+        x: sol.x,
+    };
+    Ok((col, sol.iterations, sol.seconds + sol.failed_seconds))
+}
+
+/// A column of slot n from given covariances W_k[n] (the previous round's
+/// solution, or the initial plan's beams w wᴴ): W as given, the auxiliaries
+/// at this round's SCA point — computed from that W — where C2a holds with
+/// equality and r = ln(1 + μ), so the column satisfies the round's rows.
+pub fn column_of_covariances(
+    sv: &SlotVars,
+    fr: &P2Frame,
+    point: &ScaPoint,
+    slot: usize,
+    covs: &[CMat],
+) -> Column {
+    let mut x = vec![0.0; sv.end - sv.start];
+    let omega = Complex64::new(fr.units[slot], 0.0);
+    let local = |i: usize| i - sv.start;
+    for (w, c) in sv.w.iter().zip(covs) {
+        let shifted = HermVar {
+            start: w.start - sv.start,
+            ..*w
+        };
+        let c = match &fr.basis {
+            Some(q) => q.adjoint() * c * q,
+            None => c.clone(),
+        };
+        shifted.set(&mut x, &(c / omega));
+    }
+    let mut r = Vec::with_capacity(sv.r.len());
+    for k in 0..sv.r.len() {
+        let (mu, phi) = (point.mu[slot][k], point.phi[slot][k]);
+        let (t, s) = aux_scales(mu, phi);
+        x[local(sv.mu[k])] = mu / t;
+        x[local(sv.phi[k])] = phi / s;
+        // A hair below ln(1 + μ), so the exponential cone holds strictly.
+        let rk = mu.max(0.0).ln_1p() * (1.0 - 1e-9);
+        x[local(sv.r[k])] = rk;
+        r.push(rk);
+    }
+    let cost = covs.iter().map(|c| c.trace().re).sum::<f64>() / (fr.n as f64 * fr.obj_unit);
+    Column { x, cost, r }
+}
+
+/// The scale of the rate prices: the largest, over communication slots and
+/// users, of the marginal power of a nat alone on the channel at the SCA
+/// point, (1 + μᵗ)/ḡ in objective units (ḡ = ‖h‖²/σ²; from P = (e^r − 1)/ḡ).
+pub fn price_scale(geo: &Geometry, point: &ScaPoint, fr: &P2Frame, comm: &[usize]) -> f64 {
+    comm.iter()
+        .flat_map(|&slot| {
+            geo.hbar[slot]
+                .iter()
+                .zip(&point.mu[slot])
+                .map(|(hb, mu)| (1.0 + mu.max(0.0)) / hb.trace().re.max(1e-300))
+        })
+        .fold(0.0f64, f64::max)
+        / (fr.n as f64 * fr.obj_unit)
+}
+
+/// How many times the elastic slack's price is raised (×4 each) before a
+/// master that still needs it is declared infeasible.
+const MAX_ESCALATIONS: usize = 10;
+
+/// A pricing result: the column, Clarabel's iterations and solve time.
+type Priced = (Column, u32, f64);
+
+/// The restricted master's solution.
+struct Master {
+    x: Vec<f64>,
+    core: Vec<SlotVars>,
+    theta: Vec<Vec<usize>>,
+    lambda: Vec<f64>,
+    slack: Vec<f64>,
+    /// The transmit part of the objective (no C11b penalty, no slack).
+    transmit: f64,
+    iterations: u32,
+    seconds: f64,
+}
+
+/// Solves the restricted master over the given columns: the core slots'
+/// full blocks, each communication slot's convex combination of columns,
+/// and C2c's rate rows with the elastic slack at price `penalty`.
+fn solve_master(
+    rd: &RoundData,
+    core: &[usize],
+    columns: &[Vec<Column>],
+    penalty: f64,
+) -> Result<Master> {
+    let (sc, fr) = (rd.sc, rd.frame);
+    let mut p = ConicProblem::new();
+    let core_vars: Vec<SlotVars> = core
+        .iter()
+        .map(|&slot| push_slot(&mut p, sc, rd.geo, rd.point, fr, slot))
+        .collect();
+    let theta = push_convex_combinations(&mut p, columns);
+    let k = sc.k();
+    let slack0 = p.add_vars(k);
+    p.add_cost(
+        &Affine {
+            terms: (0..k).map(|i| (slack0 + i, 1.0)).collect(),
+            constant: 0.0,
+        },
+        penalty,
+    );
+    p.push(nonneg_block(
+        (0..k).map(|i| Affine::var(slack0 + i, 1.0)).collect(),
+    ));
+    let mut rows = Vec::with_capacity(k);
+    for kk in 0..k {
+        let r: Vec<usize> = core_vars
+            .iter()
+            .filter_map(|sv| sv.r.get(kk).copied())
+            .collect();
+        let mut block = c2c_sum_block(&r, fr.n, c2c_target(sc, kk, rd.rate_scale));
+        let mut e = std::mem::take(&mut block.slacks[0]).plus_var(slack0 + kk, 1.0);
+        for (cols, ids) in columns.iter().zip(&theta) {
+            for (c, &t) in cols.iter().zip(ids) {
+                e = e.plus_var(t, c.r[kk]);
+            }
+        }
+        block.slacks[0] = e;
+        rows.push(p.n_rows());
+        p.push(block);
+    }
+    push_sensing_rows(&mut p, sc, &core_vars.iter().collect::<Vec<_>>());
+    let sol = p.solve("P2 master", rd.settings)?;
+    let transmit = core
+        .iter()
+        .zip(&core_vars)
+        .map(|(&slot, sv)| slot_cost(sv, fr, slot, &sol.x))
+        .sum::<f64>()
+        + columns
+            .iter()
+            .zip(&theta)
+            .flat_map(|(cols, ids)| cols.iter().zip(ids).map(|(c, &t)| c.cost * sol.x[t]))
+            .sum::<f64>();
+    Ok(Master {
+        transmit,
+        lambda: rows.iter().map(|&r| sol.z[r].max(0.0)).collect(),
+        slack: (0..k).map(|i| sol.x[slack0 + i].max(0.0)).collect(),
+        iterations: sol.iterations,
+        seconds: sol.seconds + sol.failed_seconds,
+        core: core_vars,
+        theta,
+        x: sol.x,
+    })
+}
+
+/// Per communication slot, the weights θ_{n,j} ≥ 0 with Σ_j θ_{n,j} = 1 of
+/// its columns, each costing its column's share of the objective.
+fn push_convex_combinations(p: &mut ConicProblem, columns: &[Vec<Column>]) -> Vec<Vec<usize>> {
+    let mut theta = Vec::with_capacity(columns.len());
+    for cols in columns {
+        let ids: Vec<usize> = cols
+            .iter()
+            .map(|c| {
+                let t = p.add_vars(1);
+                p.add_cost(&Affine::var(t, 1.0), c.cost);
+                t
+            })
+            .collect();
+        p.push(nonneg_block(
+            ids.iter().map(|&t| Affine::var(t, 1.0)).collect(),
+        ));
+        let mut sum = Affine::constant(-1.0);
+        for &t in &ids {
+            sum = sum.plus_var(t, 1.0);
+        }
+        p.push(zero_block(vec![sum]));
+        theta.push(ids);
+    }
+    theta
+}
+
+/// What a round's master and pricing solves add up to.
+#[derive(Debug, Default)]
+struct Tally {
+    notes: Vec<String>,
+    solver_iterations: u32,
+    solver_seconds: f64,
+}
+
+/// Prices every communication slot at `lambda`, in parallel; the wall
+/// time of the batch, capped by its summed solve times (see
+/// [`SlotRound::solver_seconds`]).
+fn price_all(rd: &RoundData, comm: &[usize], lambda: &[f64]) -> (Vec<Result<Priced>>, f64) {
+    let t = Instant::now();
+    let res: Vec<_> = comm
+        .par_iter()
+        .map(|&slot| price_slot(rd, slot, lambda))
+        .collect();
+    let summed: f64 = res.iter().flatten().map(|r| r.2).sum();
+    let wall = t.elapsed().as_secs_f64().min(summed);
+    (res, wall)
+}
+
+/// Adds the columns of one pricing batch: every column with `lambda` None
+/// (the previous round's prices), else only those with a negative reduced
+/// cost. Returns Σ rc (≤ 0) and whether every slot was priced.
+fn add_columns(
+    columns: &mut [Vec<Column>],
+    priced: Vec<Result<Priced>>,
+    lambda: Option<&[f64]>,
+    tally: &mut Tally,
+) -> (f64, bool) {
+    let mut rc_sum = 0.0;
+    let mut priced_all = true;
+    for (cols, res) in columns.iter_mut().zip(priced) {
+        match res {
+            Ok((c, it, _)) => {
+                tally.solver_iterations += it;
+                let Some(lambda) = lambda else {
+                    cols.push(c);
+                    continue;
+                };
+                let best = cols
+                    .iter()
+                    .map(|c| c.value(lambda))
+                    .fold(f64::INFINITY, f64::min);
+                let rc = c.value(lambda) - best;
+                if rc < 0.0 {
+                    rc_sum += rc;
+                    cols.push(c);
+                }
+            }
+            Err(e) => {
+                priced_all = false;
+                tally
+                    .notes
+                    .push(format!("{e}; slot skipped in this pricing"));
+            }
+        }
+    }
+    (rc_sum, priced_all)
+}
+
+/// The master/pricing iterations of one round until the bounds meet (or
+/// the limit): the last master, the iterations run and the last gap.
+fn iterate(
+    rd: &RoundData,
+    core: &[usize],
+    comm: &[usize],
+    columns: &mut [Vec<Column>],
+    opts: &SlotOptions,
+    tally: &mut Tally,
+    observer: &dyn Observer,
+) -> Result<(Master, usize, Option<f64>)> {
+    // Elastic slack's price: ten times the largest marginal price of a nat
+    // (see price_scale), raised fourfold after every master that still
+    // leans on the slack (at most MAX_ESCALATIONS times).
+    let mut penalty = 10.0 * price_scale(rd.geo, rd.point, rd.frame, comm);
+    let mut escalations = 0;
+    let mut iterations = 0;
+    loop {
+        checkpoint(observer)?;
+        iterations += 1;
+        let master = solve_master(rd, core, columns, penalty)?;
+        tally.solver_iterations += master.iterations;
+        tally.solver_seconds += master.seconds;
+        let (priced, wall) = price_all(rd, comm, &master.lambda);
+        tally.solver_seconds += wall;
+        let (rc_sum, priced_all) = add_columns(columns, priced, Some(&master.lambda), tally);
+        let scale = master.transmit.abs().max(1e-12);
+        let gap = priced_all.then_some(-rc_sum / scale);
+        observer.observe(&Event::SlotIteration {
+            iteration: iterations,
+            relative_gap: gap,
+            rate_slack_nats: master.slack.iter().sum::<f64>(),
+        });
+        let converged = gap.is_some_and(|g| g <= opts.rel_gap);
+        let slack_used = master.slack.iter().any(|s| *s > 1e-9);
+        if slack_used {
+            // The columns cannot meet the rates at this price yet: raise it,
+            // so the next pricing offers more rate (the prices fall back to
+            // their true values once the slack is unused).
+            if converged && escalations >= MAX_ESCALATIONS {
+                return Err(Error::Infeasible(format!(
+                    "P2 (slot decomposition): the average rates cannot be met on this trajectory (rate shortfall {:?} nats over the mission at the largest price tried)",
+                    master.slack
+                )));
+            }
+            if escalations < MAX_ESCALATIONS {
+                escalations += 1;
+                penalty *= 4.0;
+            }
+        } else if converged {
+            return Ok((master, iterations, gap));
+        }
+        if iterations >= opts.max_iterations {
+            if slack_used {
+                return Err(Error::Solver(SolverFailure::NoConvergence {
+                    iterations,
+                    shortfall_nats: master.slack,
+                }));
+            }
+            tally.notes.push(format!(
+                "P2 slot decomposition stopped at its limit of {iterations} iterations with relative gap {}; its feasible solution is used",
+                gap.map_or("unknown".into(), |g| format!("{g:.2e}"))
+            ));
+            return Ok((master, iterations, gap));
+        }
+    }
+}
+
+/// The round's solution in the joint layout: the core slots from the
+/// master, every communication slot as its convex combination of columns.
+fn write_back(
+    all: &[SlotVars],
+    core: &[usize],
+    comm: &[usize],
+    columns: &[Vec<Column>],
+    master: &Master,
+    n_vars: usize,
+) -> Vec<f64> {
+    let mut x = vec![0.0; n_vars];
+    for (sv, &slot) in master.core.iter().zip(core) {
+        let dst = all[slot].start;
+        x[dst..dst + (sv.end - sv.start)].copy_from_slice(&master.x[sv.start..sv.end]);
+    }
+    for ((cols, ids), &slot) in columns.iter().zip(&master.theta).zip(comm) {
+        let th: Vec<f64> = ids.iter().map(|&t| master.x[t].max(0.0)).collect();
+        let total: f64 = th.iter().sum();
+        let dst = all[slot].start;
+        for (c, t) in cols.iter().zip(&th) {
+            let w = if total > 0.0 { t / total } else { 0.0 };
+            for (xi, ci) in x[dst..dst + c.x.len()].iter_mut().zip(&c.x) {
+                *xi += w * ci;
+            }
+        }
+    }
+    x
+}
+
+/// One SCA round of P2 by slot decomposition (see the module doc); the
+/// observer is asked at every master iteration whether to stop.
+pub fn solve_round_by_slots(
+    rd: &RoundData,
+    opts: &SlotOptions,
+    start: &SlotWarmStart,
+    observer: &dyn Observer,
+) -> Result<SlotRound> {
+    let fr = rd.frame;
+    // The joint layout, for writing the solution back (and its size).
+    let mut joint = ConicProblem::new();
+    let all: Vec<SlotVars> = (0..fr.n)
+        .map(|slot| push_slot(&mut joint, rd.sc, rd.geo, rd.point, fr, slot))
+        .collect();
+    let n_psd = joint.n_psd_cones();
+    let n_vars = joint.n_vars;
+    drop(joint);
+    let (core, comm) = split_slots(rd.geo);
+    let mut tally = Tally::default();
+    let mut columns: Vec<Vec<Column>> = comm
+        .iter()
+        .map(|&slot| {
+            vec![column_of_covariances(
+                &all[slot],
+                fr,
+                rd.point,
+                slot,
+                &start.covariances[slot],
+            )]
+        })
+        .collect();
+    // Columns at the previous round's prices.
+    if let Some(lambda) = &start.lambda {
+        let (priced, wall) = price_all(rd, &comm, lambda);
+        tally.solver_seconds += wall;
+        add_columns(&mut columns, priced, None, &mut tally);
+    }
+    let (master, iterations, rel_gap) =
+        iterate(rd, &core, &comm, &mut columns, opts, &mut tally, observer)?;
+    let x = write_back(&all, &core, &comm, &columns, &master, n_vars);
+    Ok(SlotRound {
+        x,
+        lay: Layout::of_slots(all, &fr.units, fr.basis.clone()),
+        n_psd_cones: n_psd,
+        lambda: master.lambda,
+        iterations,
+        solver_iterations: tally.solver_iterations,
+        solver_seconds: tally.solver_seconds,
+        rel_gap,
+        notes: tally.notes,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::observe::Silent;
+    use crate::optimize::conic::SolveSettings;
+    use crate::optimize::heuristic::{heuristic_decision, Via};
+    use crate::optimize::p2::geometry::geometry;
+    use crate::optimize::p2::layout::{build_round, p2_frame, P2Variant};
+    use crate::optimize::p2::point::sca_point_from_beams;
+    use crate::optimize::p2::solution::transmit_power;
+    use crate::scenario::Scenario;
+
+    fn fig3() -> Scenario {
+        let path =
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("missions/paper-fig3.toml");
+        Scenario::from_path(&path).expect("bundled scenario")
+    }
+
+    #[test]
+    fn column_value_is_cost_minus_priced_rates() {
+        // cost 2, rates (1, 3) nats at prices (0.5, 0.25): 2 − 0.5 − 0.75 = 0.75.
+        let c = Column {
+            x: vec![],
+            cost: 2.0,
+            r: vec![1.0, 3.0],
+        };
+        assert!((c.value(&[0.5, 0.25]) - 0.75).abs() < 1e-15);
+    }
+
+    #[test]
+    fn decomposed_round_matches_the_joint_sdp_on_paper_fig3() {
+        // The same convex round solved both ways: the decomposition's
+        // objective (mean transmit power) equals the joint SDP's within the
+        // decomposition's gap, and its solution meets the joint rows.
+        let sc = fig3();
+        let d = heuristic_decision(&sc, Via::Targets).expect("heuristic");
+        let geo = geometry(&sc, &d.positions, &d.velocities);
+        let point = sca_point_from_beams(&sc, &geo, &d.beams, &d.sensing);
+        let v = P2Variant::default();
+        let settings = SolveSettings::default();
+        let frame = p2_frame(&sc, &geo, None, v);
+        let rd = RoundData {
+            sc: &sc,
+            geo: &geo,
+            point: &point,
+            frame: &frame,
+            rate_scale: 1.0,
+            settings: &settings,
+        };
+        let (prob, lay) = build_round(&rd);
+        let joint = prob.solve("joint", &settings).expect("joint P2 round");
+        let split = solve_round_by_slots(
+            &rd,
+            &SlotOptions::default(),
+            &SlotWarmStart {
+                covariances: d
+                    .beams
+                    .iter()
+                    .map(|bs| bs.iter().map(|w| w * w.adjoint()).collect())
+                    .collect(),
+                lambda: None,
+            },
+            &Silent,
+        )
+        .expect("decomposed P2 round");
+        let (a, b) = (
+            transmit_power(&lay, &joint.x),
+            transmit_power(&split.lay, &split.x),
+        );
+        assert!(
+            split.rel_gap.is_some_and(|g| g <= 1e-7),
+            "{:?}",
+            split.rel_gap
+        );
+        assert!((a - b).abs() <= 1e-5 * a, "joint {a} W vs decomposed {b} W");
+        assert_eq!(split.lay.slots, lay.slots);
+        // The decomposed solution meets the joint problem's linear rows
+        // (C1, C2b, C2c's averages, C4, C5/C6) and has its objective.
+        let (obj, worst) = prob.check_linear_rows(&split.x);
+        assert!(worst <= 1e-6, "worst linear-row violation {worst}");
+        assert!(
+            (obj - joint.objective).abs() <= 1e-5 * joint.objective.abs(),
+            "{obj} vs {}",
+            joint.objective
+        );
+        // Every user's average rate row holds for the decomposed solution.
+        for kk in 0..sc.k() {
+            let total: f64 = split
+                .lay
+                .r
+                .iter()
+                .filter_map(|r| r.get(kk))
+                .map(|&i| split.x[i])
+                .sum();
+            let need = sc.n_slots() as f64 * c2c_target(&sc, kk, 1.0) * std::f64::consts::LN_2;
+            assert!(total >= need * (1.0 - 1e-7), "user {kk}: {total} < {need}");
+        }
+    }
+}
