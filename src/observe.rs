@@ -166,7 +166,7 @@ pub enum Event {
 /// How an initial point of Algorithm 1 was built (step 1, which the paper
 /// leaves open).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-#[serde(tag = "kind", rename_all = "snake_case")]
+#[serde(rename_all = "snake_case")]
 pub enum InitialKind {
     /// The heuristic's straight legs through the targets.
     StraightViaTargets,
@@ -205,7 +205,7 @@ pub struct InitialCandidate {
 /// What a scheme did when one of its steps failed or did not help
 /// ([`Event::Recovered`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
-#[serde(tag = "recovery", rename_all = "snake_case")]
+#[serde(rename_all = "snake_case")]
 pub enum Recovery {
     /// The P2 after a P4 round failed: the alternation ends with that
     /// round's P4 plan.
@@ -351,6 +351,47 @@ mod tests {
         token.cancel();
         assert!(obs.should_stop());
         assert_eq!(seen.lock().unwrap().as_slice(), &[ev]);
+    }
+
+    #[test]
+    fn planner_events_serialize_with_typed_fields() {
+        let ev = Event::Recovered {
+            scheme: Scheme::Proposed,
+            recovery: Recovery::KeptP4Plan { round: 2 },
+            cause: None,
+        };
+        assert_eq!(
+            serde_json::to_string(&ev).unwrap(),
+            r#"{"kind":"recovered","scheme":"proposed","recovery":{"kept_p4_plan":{"round":2}},"cause":null}"#
+        );
+        let ev = Event::InitialCandidates {
+            scheme: Scheme::Best,
+            candidates: vec![InitialCandidate {
+                kind: InitialKind::StraightViaTargets,
+                objective_w: 129.5,
+            }],
+        };
+        assert_eq!(
+            serde_json::to_string(&ev).unwrap(),
+            r#"{"kind":"initial_candidates","scheme":"best","candidates":[{"kind":"straight_via_targets","objective_w":129.5}]}"#
+        );
+    }
+
+    #[test]
+    fn initial_kinds_read_as_the_plan_notes() {
+        assert_eq!(
+            InitialKind::StraightViaTargets.to_string(),
+            "straight legs through the targets"
+        );
+        // Two decimals: 10.2071 m/s → "10.21".
+        assert_eq!(
+            InitialKind::Arcs { speed_mps: 10.2071 }.to_string(),
+            "legs lengthened into arcs flown near 10.21 m/s"
+        );
+        assert_eq!(
+            InitialKind::StraightViaUsersAndTargets.to_string(),
+            "straight legs through the users and the targets"
+        );
     }
 
     #[test]

@@ -704,125 +704,173 @@ impl<'a> Legs<'a> {
 /// maximum-ratio beams w_k = √p_k h_k/‖h_k‖ with per-user powers p_k raised
 /// until every average rate meets R_min with a 1 % margin (C2), within C1.
 pub fn heuristic_beams(sc: &Scenario, traj: &Trajectory) -> Result<Vec<Vec<CVec>>> {
-    let (k, m) = (sc.k(), sc.m());
-    let n = traj.positions.len();
-    let spacing = sc.uav.antenna_spacing_wavelengths;
-    let noise = sc.user_noise_w();
-    let p_max = sc.p_max_w();
-    let chans: Vec<Vec<CVec>> = traj
-        .positions
-        .iter()
-        .map(|&q| {
-            sc.users
-                .iter()
-                .map(|u| user_channel(q, u.position, sc.altitude(), m, spacing, sc.beta0()))
-                .collect()
-        })
-        .collect();
-    let mut scales = vec![1.0; sc.e()];
-    for (e, s) in scales.iter_mut().enumerate() {
-        *s = hover_slots(sc, e)?.1;
-    }
-    let a0 = steering_vector_cos(1.0, m, spacing);
-    let zero = CVec::zeros(m);
-    // Sensing-slot beams are fixed; communication beams are unit directions.
-    let mut fixed: Vec<Option<Vec<CVec>>> = vec![None; n];
-    for i in 0..n {
-        if let Some(e) = traj.sensing[i] {
-            let amp = (scales[e] * sc.p_d_w() / m as f64).sqrt();
-            let best = (0..k)
-                .max_by(|&x, &y| {
-                    chans[i][x]
-                        .dotc(&a0)
-                        .norm_sqr()
-                        .total_cmp(&chans[i][y].dotc(&a0).norm_sqr())
-                })
-                .expect("K >= 1");
-            let mut b = vec![zero.clone(); k];
-            b[best] = &a0 * Complex64::new(amp, 0.0);
-            fixed[i] = Some(b);
-        }
-    }
-    let dirs: Vec<Vec<CVec>> = chans
-        .iter()
-        .map(|hs| {
-            hs.iter()
-                .map(|h| h / Complex64::new(h.norm(), 0.0))
-                .collect()
-        })
-        .collect();
-    let build = |p: &[f64]| -> Vec<Vec<CVec>> {
-        (0..n)
-            .map(|i| match &fixed[i] {
-                Some(b) => b.clone(),
-                None => (0..k)
-                    .map(|kk| &dirs[i][kk] * Complex64::new(p[kk].sqrt(), 0.0))
-                    .collect(),
-            })
-            .collect()
-    };
-    let avg_rate = |beams: &[Vec<CVec>], kk: usize| -> f64 {
-        (0..n)
-            .map(|i| rate(sinr(&chans[i][kk], &beams[i], kk, None, noise)))
-            .sum::<f64>()
-            / n as f64
-    };
+    let mrt = MaxRatio::new(sc, traj)?;
     let target: Vec<f64> = sc
         .users
         .iter()
         .map(|u| u.min_rate_bps_hz * 1.01 + 1e-6)
         .collect();
-    let mut p = vec![0.0; k];
-    let mut met = false;
-    for _round in 0..200 {
-        let before = p.clone();
-        for kk in 0..k {
-            let mut trial = p.clone();
-            trial[kk] = 0.0;
-            if avg_rate(&build(&trial), kk) >= target[kk] {
-                p[kk] = 0.0;
-                continue;
-            }
-            let (mut lo, mut hi) = (0.0, p_max);
-            for _ in 0..100 {
-                let mid = 0.5 * (lo + hi);
-                trial[kk] = mid;
-                if avg_rate(&build(&trial), kk) >= target[kk] {
-                    hi = mid;
-                } else {
-                    lo = mid;
-                }
-            }
-            p[kk] = hi;
-        }
-        let beams = build(&p);
-        met = (0..k).all(|kk| avg_rate(&beams, kk) >= sc.users[kk].min_rate_bps_hz * (1.0 + 1e-4));
-        let change = p
-            .iter()
-            .zip(&before)
-            .map(|(a, b)| (a - b).abs())
-            .fold(0.0, f64::max);
-        if met && change <= 1e-12 + 1e-9 * p.iter().cloned().fold(0.0, f64::max) {
-            break;
-        }
+    let (p, met) = mrt.powers(&target);
+    if !met || p.iter().sum::<f64>() > sc.p_max_w() {
+        return Err(mrt.shortfall(&p));
     }
-    if !met || p.iter().sum::<f64>() > p_max {
-        let beams = build(&p);
-        let worst = (0..k)
-            .min_by(|&x, &y| {
-                (avg_rate(&beams, x) - sc.users[x].min_rate_bps_hz)
-                    .total_cmp(&(avg_rate(&beams, y) - sc.users[y].min_rate_bps_hz))
+    Ok(mrt.build(&p))
+}
+
+/// The maximum-ratio beams of a trajectory for given per-user powers: the
+/// channels, the sensing slots' fixed beams and the communication slots'
+/// unit directions.
+struct MaxRatio<'a> {
+    sc: &'a Scenario,
+    /// h_k at each slot's position.
+    chans: Vec<Vec<CVec>>,
+    /// The sensing slots' beams (None: a communication slot).
+    fixed: Vec<Option<Vec<CVec>>>,
+    /// h_k/‖h_k‖ per slot.
+    dirs: Vec<Vec<CVec>>,
+}
+
+impl<'a> MaxRatio<'a> {
+    fn new(sc: &'a Scenario, traj: &Trajectory) -> Result<MaxRatio<'a>> {
+        let (k, m) = (sc.k(), sc.m());
+        let n = traj.positions.len();
+        let spacing = sc.uav.antenna_spacing_wavelengths;
+        let chans: Vec<Vec<CVec>> = traj
+            .positions
+            .iter()
+            .map(|&q| {
+                sc.users
+                    .iter()
+                    .map(|u| user_channel(q, u.position, sc.altitude(), m, spacing, sc.beta0()))
+                    .collect()
             })
-            .expect("K >= 1");
-        return Err(Error::Infeasible(format!(
+            .collect();
+        let mut scales = vec![1.0; sc.e()];
+        for (e, s) in scales.iter_mut().enumerate() {
+            *s = hover_slots(sc, e)?.1;
+        }
+        let a0 = steering_vector_cos(1.0, m, spacing);
+        let zero = CVec::zeros(m);
+        // Sensing-slot beams are fixed; communication beams are unit directions.
+        let mut fixed: Vec<Option<Vec<CVec>>> = vec![None; n];
+        for i in 0..n {
+            if let Some(e) = traj.sensing[i] {
+                let amp = (scales[e] * sc.p_d_w() / m as f64).sqrt();
+                let Some(best) = (0..k).max_by(|&x, &y| {
+                    chans[i][x]
+                        .dotc(&a0)
+                        .norm_sqr()
+                        .total_cmp(&chans[i][y].dotc(&a0).norm_sqr())
+                }) else {
+                    return Err(Error::BadInput("the scenario has no user".into()));
+                };
+                let mut b = vec![zero.clone(); k];
+                b[best] = &a0 * Complex64::new(amp, 0.0);
+                fixed[i] = Some(b);
+            }
+        }
+        let dirs: Vec<Vec<CVec>> = chans
+            .iter()
+            .map(|hs| {
+                hs.iter()
+                    .map(|h| h / Complex64::new(h.norm(), 0.0))
+                    .collect()
+            })
+            .collect();
+        Ok(MaxRatio {
+            sc,
+            chans,
+            fixed,
+            dirs,
+        })
+    }
+
+    /// Every slot's beams with user powers `p`.
+    fn build(&self, p: &[f64]) -> Vec<Vec<CVec>> {
+        let k = self.sc.k();
+        (0..self.chans.len())
+            .map(|i| match &self.fixed[i] {
+                Some(b) => b.clone(),
+                None => (0..k)
+                    .map(|kk| &self.dirs[i][kk] * Complex64::new(p[kk].sqrt(), 0.0))
+                    .collect(),
+            })
+            .collect()
+    }
+
+    /// User kk's average rate (C2) with these beams.
+    fn avg_rate(&self, beams: &[Vec<CVec>], kk: usize) -> f64 {
+        let n = self.chans.len();
+        let noise = self.sc.user_noise_w();
+        (0..n)
+            .map(|i| rate(sinr(&self.chans[i][kk], &beams[i], kk, None, noise)))
+            .sum::<f64>()
+            / n as f64
+    }
+
+    /// The powers, user by user, each the least (bisection in [0, P_max])
+    /// that meets its `target` rate with the others' current powers, in
+    /// rounds until no power changes and every rate meets R_min (at most
+    /// 200 rounds); with whether the rates were met.
+    fn powers(&self, target: &[f64]) -> (Vec<f64>, bool) {
+        let sc = self.sc;
+        let k = sc.k();
+        let p_max = sc.p_max_w();
+        let mut p = vec![0.0; k];
+        let mut met = false;
+        for _round in 0..200 {
+            let before = p.clone();
+            for kk in 0..k {
+                let mut trial = p.clone();
+                trial[kk] = 0.0;
+                if self.avg_rate(&self.build(&trial), kk) >= target[kk] {
+                    p[kk] = 0.0;
+                    continue;
+                }
+                let (mut lo, mut hi) = (0.0, p_max);
+                for _ in 0..100 {
+                    let mid = 0.5 * (lo + hi);
+                    trial[kk] = mid;
+                    if self.avg_rate(&self.build(&trial), kk) >= target[kk] {
+                        hi = mid;
+                    } else {
+                        lo = mid;
+                    }
+                }
+                p[kk] = hi;
+            }
+            let beams = self.build(&p);
+            met = (0..k)
+                .all(|kk| self.avg_rate(&beams, kk) >= sc.users[kk].min_rate_bps_hz * (1.0 + 1e-4));
+            let change = p
+                .iter()
+                .zip(&before)
+                .map(|(a, b)| (a - b).abs())
+                .fold(0.0, f64::max);
+            if met && change <= 1e-12 + 1e-9 * p.iter().cloned().fold(0.0, f64::max) {
+                break;
+            }
+        }
+        (p, met)
+    }
+
+    /// The error when the powers `p` do not meet every rate within P_max:
+    /// it names the user furthest below its rate.
+    fn shortfall(&self, p: &[f64]) -> Error {
+        let sc = self.sc;
+        let beams = self.build(p);
+        let gap = |x: usize| self.avg_rate(&beams, x) - sc.users[x].min_rate_bps_hz;
+        let Some(worst) = (0..sc.k()).min_by(|&x, &y| gap(x).total_cmp(&gap(y))) else {
+            return Error::BadInput("the scenario has no user".into());
+        };
+        Error::Infeasible(format!(
             "user {}: maximum-ratio beams within P_max = {} W reach only {:.3} of {} bps/Hz on the heuristic trajectory",
             sc.users[worst].name,
-            p_max,
-            avg_rate(&beams, worst),
+            sc.p_max_w(),
+            self.avg_rate(&beams, worst),
             sc.users[worst].min_rate_bps_hz
-        )));
+        ))
     }
-    Ok(build(&p))
 }
 
 /// The whole heuristic decision: trajectory, schedule and beams.

@@ -133,3 +133,37 @@ impl P4Result {
         self.steps.iter().map(|s| s.solver_seconds).sum()
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn outcomes_say_whether_taken_and_their_objective() {
+        let acc = StepOutcome::Accepted {
+            objective_w: 129.8,
+            gain_w: 0.1,
+        };
+        assert!(acc.accepted());
+        assert_eq!(acc.objective_w(), Some(129.8));
+        let worse = StepOutcome::Worse { objective_w: 130.0 };
+        assert!(!worse.accepted());
+        assert_eq!(worse.objective_w(), Some(130.0));
+        assert_eq!(worse.to_string(), "worse than the current plan");
+        let failed = StepOutcome::SolverFailed {
+            failure: "solver: P4: Clarabel ended with status MaxIterations".into(),
+        };
+        assert!(!failed.accepted());
+        assert_eq!(failed.objective_w(), None);
+        // The report's solver status is the failure itself.
+        assert_eq!(
+            failed.to_string(),
+            "solver: P4: Clarabel ended with status MaxIterations"
+        );
+        let eval = StepOutcome::EvaluationFailed {
+            message: "bad".into(),
+        };
+        assert_eq!(eval.to_string(), "evaluation failed: bad");
+        assert_eq!(eval.objective_w(), None);
+    }
+}
