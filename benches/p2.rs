@@ -11,8 +11,8 @@ use std::path::Path;
 use std::time::Instant;
 
 use isac_planner::observe::Silent;
-use isac_planner::optimize::p2::{geometry, solve_p2, P2Options, P2Result};
 use isac_planner::optimize::heuristic::{heuristic_decision, Via};
+use isac_planner::optimize::p2::{geometry, solve_p2, P2Options, P2Result};
 use isac_planner::scenario::Scenario;
 
 fn run(name: &str, repeats: usize) -> bool {

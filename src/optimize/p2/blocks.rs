@@ -348,4 +348,23 @@ mod tests {
         assert!(matches!(b.cone, SupportedConeT::NonnegativeConeT(1)));
         assert_close(&slacks(&b, &x), &[1.3]);
     }
+
+    #[test]
+    fn aux_and_alpha_box_blocks_hand_value() {
+        // μ' = 0.5, φ' = 0.75, s = 2: slacks (μ', φ' − 1/s) = (0.5, 0.25).
+        let b = aux_bounds_block(0, 1, 2.0);
+        assert!(matches!(b.cone, SupportedConeT::NonnegativeConeT(2)));
+        assert_close(&slacks(&b, &[0.5, 0.75]), &[0.5, 0.25]);
+        // (t, s) = (max(μᵗ, 1), max(φ̄ᵗ, 1)): (0.2, 3) → (1, 3).
+        assert_eq!(aux_scales(0.2, 3.0), (1.0, 3.0));
+        // C11a: α = 0.3 gives (α, 1 − α) = (0.3, 0.7).
+        let b = alpha_box_block(0);
+        assert!(matches!(b.cone, SupportedConeT::NonnegativeConeT(2)));
+        assert_close(&slacks(&b, &[0.3]), &[0.3, 0.7]);
+        // The presolve's α = 1: one zero row α − 1, 0 at α = 1, −0.25 at 0.75.
+        let b = alpha_fixed_block(0);
+        assert!(matches!(b.cone, SupportedConeT::ZeroConeT(1)));
+        assert_close(&slacks(&b, &[1.0]), &[0.0]);
+        assert_close(&slacks(&b, &[0.75]), &[-0.25]);
+    }
 }
