@@ -355,7 +355,8 @@ mod tests {
     #[test]
     fn short_reasons_name_the_outcome() {
         assert_eq!(short_reason(&Error::Infeasible("t1".into())), "infeasible");
-        assert_eq!(short_reason(&Error::Solver("x".into())), "solver failed");
+        let rejected = crate::error::SolverFailure::DataRejected { reason: "x".into() };
+        assert_eq!(short_reason(&Error::Solver(rejected)), "solver failed");
         let long = Error::Internal("x".repeat(100));
         assert!(short_reason(&long).ends_with('…'));
     }
