@@ -47,7 +47,9 @@ pub use decision::{finish_plan, Decision};
 pub use error::{Error, Result, SolveStatus, SolverFailure};
 pub use evaluate::{evaluate, Constraint, Evaluation, Violation};
 pub use link::{LinkAddress, LinkError};
-pub use mission::{build_mission, Autopilot, Finish, Mission, MissionError, MissionItem, MissionOptions};
+pub use mission::{
+    build_mission, Autopilot, Finish, Mission, MissionError, MissionItem, MissionOptions,
+};
 pub use observe::{CancelToken, Cancelled, Event, Observer, Phase, Silent};
 pub use plan::Plan;
 pub use planner::plan;

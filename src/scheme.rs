@@ -5,9 +5,7 @@
 use serde::{Deserialize, Serialize};
 
 /// A planning scheme; its [`Scheme::name`] is the plan's `scheme` string.
-#[derive(
-    Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, clap::ValueEnum,
-)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, clap::ValueEnum)]
 #[serde(rename_all = "lowercase")]
 pub enum Scheme {
     /// The paper's Algorithm 1: P2 and P4 alternated from the better initial point.
@@ -64,7 +62,10 @@ mod tests {
         for s in Scheme::ALL {
             let clap_name = s.to_possible_value().unwrap().get_name().to_string();
             assert_eq!(clap_name, s.name());
-            assert_eq!(serde_json::to_string(&s).unwrap(), format!("\"{}\"", s.name()));
+            assert_eq!(
+                serde_json::to_string(&s).unwrap(),
+                format!("\"{}\"", s.name())
+            );
         }
     }
 }

@@ -101,7 +101,7 @@ mod tests {
             AppError::from(Error::Infeasible("t1".into())).exit_code(),
             3
         );
-        assert_eq!(AppError::from(Error::Solver("s".into())).exit_code(), 1);
+        assert_eq!(AppError::from(Error::Cancelled).exit_code(), 1);
         assert_eq!(AppError::internal("i").exit_code(), 1);
         let m = AppError::from(MissionError::InvalidPlan("no slots".into()));
         assert_eq!(m.exit_code(), 2);

@@ -8,8 +8,7 @@ use std::time::Instant;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
 use crate::link::{Operation, Progress};
-use crate::observe::{CancelToken, Event, Observer, Phase};
-use crate::scheme::Scheme;
+use crate::observe::{CancelToken, Event, InitialKind, Observer, Phase, Recovery};
 
 /// Sets up the `tracing` log on stderr: errors only with `-q`, else info,
 /// debug with `-v`, trace with `-vv`; `RUST_LOG` overrides.
@@ -69,7 +68,7 @@ impl CliProgress {
 impl Observer for CliProgress {
     fn observe(&self, event: &Event) {
         tracing::debug!(?event, "progress");
-        if let Some(text) = progress_line(event) {
+        for text in progress_lines(event) {
             self.line(&text);
         }
     }
@@ -79,65 +78,135 @@ impl Observer for CliProgress {
     }
 }
 
-/// The progress line of an event, in the words the planner's lines had;
-/// None for the events that only the `-v` log shows (phase starts, P4
-/// trust-region steps).
-pub fn progress_line(event: &Event) -> Option<String> {
-    match *event {
-        Event::PhaseStarted { .. } | Event::P4Step { .. } => None,
+/// The progress lines of an event, in the words the planner's lines had
+/// before the observer; none for the events that only the `-v` log shows
+/// (phase starts, P4 trust-region steps).
+pub fn progress_lines(e: &Event) -> Vec<String> {
+    use crate::scheme::Scheme as S;
+    let verdict = |ok: bool| if ok { "accepted" } else { "rejected" };
+    let line = match e {
         Event::InitialPoint {
-            scheme: Scheme::Heuristic,
+            scheme: S::Heuristic,
             objective_w,
-        } => Some(format!(
-            "heuristic trajectory, maximum-ratio beams: {objective_w:.4} W"
-        )),
+        } => format!("heuristic trajectory, maximum-ratio beams: {objective_w:.4} W"),
         Event::InitialPoint {
             scheme,
             objective_w,
-        } => Some(format!("{scheme}: initial point {objective_w:.4} W")),
+        } => format!("{scheme}: initial point {objective_w:.4} W"),
         Event::ScaRound {
             round,
             objective_w,
             solver_iterations,
             seconds,
             ..
-        } => Some(format!(
+        } => format!(
             "P2 round {round}: {objective_w:.6} W ({solver_iterations} solver iterations, {seconds:.2} s)"
-        )),
+        ),
         Event::AlternationRound {
             scheme,
             round,
-            phase,
-            objective_w,
+            phase: Phase::P2,
             accepted,
-        } => Some(format!(
-            "{scheme} round {round}: {} {objective_w:.4} W {}",
-            phase_name(phase),
-            if accepted { "accepted" } else { "rejected" }
-        )),
-        Event::Candidate {
-            index,
-            total,
+            candidate_w,
+            inner_steps,
+            seconds,
+            ..
+        } => format!(
+            "{scheme} round {round}: P2 {candidate_w:.4} W ({inner_steps} SCA rounds, {seconds:.1} s) {}",
+            verdict(*accepted)
+        ),
+        Event::AlternationRound {
+            scheme,
+            round,
+            phase: Phase::P4,
+            accepted,
+            candidate_w,
+            inner_steps,
+            inner_accepted,
+            ..
+        } => format!(
+            "{scheme} round {round}: P4 {candidate_w:.4} W ({inner_accepted} of {inner_steps} steps accepted) {}",
+            verdict(*accepted)
+        ),
+        Event::InitialCandidates {
+            scheme: S::Best,
+            candidates,
+        } => match candidates.as_slice() {
+            [a, b, ..] if matches!(a.kind, InitialKind::Arcs { .. }) => format!(
+                "initial point: arcs ({:.4} W) beat straight legs ({:.4} W)",
+                a.objective_w, b.objective_w
+            ),
+            _ => return Vec::new(),
+        },
+        Event::InitialCandidates { candidates, .. } => {
+            let Some(c0) = candidates.first() else {
+                return Vec::new();
+            };
+            let tried: Vec<String> = candidates
+                .iter()
+                .map(|c| format!("{} {:.4} W", c.kind, c.objective_w))
+                .collect();
+            format!(
+                "initial point: {} ({:.4} W; candidates: {})",
+                c0.kind,
+                c0.objective_w,
+                tried.join(", ")
+            )
+        }
+        Event::Recovered {
+            scheme,
+            recovery,
+            cause,
+        } => {
+            let cause = cause.as_deref().unwrap_or_default();
+            match recovery {
+                Recovery::KeptP4Plan { round } => {
+                    format!("{scheme} round {round}: P2 failed ({cause}); keeping the P4 plan")
+                }
+                Recovery::NextInitialPoint => {
+                    format!("{scheme}: Algorithm 1 failed from this initial point: {cause}")
+                }
+                Recovery::MaximumRatioBeams => {
+                    format!("{scheme}: {cause}; keeping maximum-ratio beams, P4 on the path")
+                }
+                Recovery::ProposedPlan if cause.is_empty() => format!(
+                    "{scheme}: the searched start ended above the proposed plan; kept the proposed plan"
+                ),
+                Recovery::ProposedPlan => {
+                    format!("{scheme}: the searched start failed ({cause}); kept the proposed plan")
+                }
+            }
+        }
+        Event::PathFixed { scheme, vertices } => {
+            format!("{scheme}: fixed path via users and targets ({vertices} vertices)")
+        }
+        Event::SearchChose {
+            order,
+            extra_hover,
+            moves,
+            propulsion_w,
+            seconds,
+            same_as_heuristic,
+        } => {
+            let mut lines = vec![format!(
+                "best: outer search chose order {order:?}, extra hover {extra_hover:?}, {moves} slot move(s): propulsion {propulsion_w:.4} W ({seconds:.1} s)"
+            )];
+            if *same_as_heuristic {
+                lines.push("best: the search kept the heuristic's choices; Algorithm 1 from them is the proposed plan".into());
+            }
+            return lines;
+        }
+        Event::Finished {
+            scheme: S::Baseline1,
             objective_w,
-        } => Some(match objective_w {
-            Some(w) => format!("candidate {index} of {total}: {w:.4} W"),
-            None => format!("candidate {index} of {total}: no plan"),
-        }),
-        Event::LowerBound { lower_bound_w } => Some(format!("lower bound {lower_bound_w:.4} W")),
-    }
-}
-
-/// A phase as the progress lines name it.
-fn phase_name(phase: Phase) -> &'static str {
-    match phase {
-        Phase::LowerBound => "lower bound",
-        Phase::InitialPoint => "initial point",
-        Phase::Search => "search",
-        Phase::P2 => "P2",
-        Phase::P4 => "P4",
-        Phase::Alternation => "alternation",
-        Phase::Assemble => "assemble",
-    }
+        } => format!("baseline1: {objective_w:.4} W"),
+        Event::Finished {
+            scheme: S::Baseline2,
+            objective_w,
+        } => format!("baseline2: arcs at v_max, zero-forcing beams {objective_w:.4} W"),
+        _ => return Vec::new(),
+    };
+    vec![line]
 }
 
 /// The figures sweep: a bar of plans made (hidden when quiet); as the jobs'
@@ -251,10 +320,11 @@ pub fn flight_bar(items: usize, quiet: bool) -> ProgressBar {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::scheme::Scheme;
 
     #[test]
     fn events_print_the_planner_lines() {
-        let line = |e: Event| progress_line(&e);
+        let line = |e: Event| progress_lines(&e).into_iter().next();
         assert_eq!(
             line(Event::InitialPoint {
                 scheme: Scheme::Proposed,
@@ -278,9 +348,13 @@ mod tests {
                 phase: Phase::P4,
                 objective_w: 129.851_2,
                 accepted: false,
+                candidate_w: 129.9,
+                inner_steps: 9,
+                inner_accepted: 0,
+                seconds: 0.5,
             })
             .as_deref(),
-            Some("baseline1 round 2: P4 129.8512 W rejected")
+            Some("baseline1 round 2: P4 129.9000 W (0 of 9 steps accepted) rejected")
         );
         assert_eq!(
             line(Event::ScaRound {

@@ -1,7 +1,7 @@
 //! [`Mission`]: the items to upload, the plan slots each came from, and the
 //! conversion's figures; [`SlotRange`]: the slots of one item.
 
-use mavlink::dialects::common::MavCmd;
+use mavlink::dialects::ardupilotmega::MavCmd;
 use serde::{Deserialize, Serialize};
 
 use super::error::{MissionError, MAX_MISSION_ITEMS};

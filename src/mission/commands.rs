@@ -3,7 +3,7 @@
 //! rejects NaN in params 1–3 of WAYPOINT/TAKEOFF/LAND and in every param of
 //! the other commands, so unused params are 0, yaw (param4) included.
 
-use mavlink::dialects::common::{MavCmd, MavFrame};
+use mavlink::dialects::ardupilotmega::{MavCmd, MavFrame};
 
 use super::item::MissionItem;
 

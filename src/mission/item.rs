@@ -6,7 +6,7 @@
 //! crate's common dialect ([`MavCmd`], [`MavFrame`], [`MavMissionType`]):
 //! build items with [`MissionItem::new`] and ask [`MissionItem::is`].
 
-use mavlink::dialects::common::{MavCmd, MavFrame, MavMissionType};
+use mavlink::dialects::ardupilotmega::{MavCmd, MavFrame, MavMissionType};
 use serde::{Deserialize, Serialize};
 
 /// `MAV_FRAME_MISSION` (2): for DO_ commands without a position.

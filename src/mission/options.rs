@@ -5,7 +5,7 @@
 use std::fmt;
 use std::str::FromStr;
 
-use mavlink::dialects::common::MavAutopilot;
+use mavlink::dialects::ardupilotmega::MavAutopilot;
 use serde::{Deserialize, Serialize};
 
 use super::error::MissionError;

@@ -6,8 +6,8 @@ use crate::decision::{finish_plan, Decision};
 use crate::error::{Error, Result};
 use crate::evaluate::Evaluation;
 use crate::observe::Observer;
-use crate::optimize::p2::P2Result;
 use crate::optimize::cancel::cancelled;
+use crate::optimize::p2::P2Result;
 use crate::plan::{Plan, SolveReport};
 use crate::scenario::Scenario;
 

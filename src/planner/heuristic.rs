@@ -5,8 +5,8 @@ use std::time::Instant;
 
 use crate::error::Result;
 use crate::observe::{Event, Observer};
-use crate::optimize::p2::{solve_p2, P2Options, P2Result};
 use crate::optimize::heuristic::{heuristic_decision, Via};
+use crate::optimize::p2::{solve_p2, P2Options};
 use crate::plan::{Iteration, Plan};
 use crate::planner::common::{finish_checked, p2_report};
 use crate::scenario::Scenario;
@@ -57,4 +57,3 @@ pub fn plan_heuristic(sc: &Scenario, observer: &dyn Observer) -> Result<Plan> {
     plan.solve_seconds = t0.elapsed().as_secs_f64();
     Ok(plan)
 }
-

@@ -45,7 +45,10 @@ struct Source {
 fn module_path(rel: &str) -> (Vec<String>, bool) {
     let stem = rel.strip_suffix(".rs").unwrap_or(rel);
     let mut parts: Vec<String> = stem.split('/').map(str::to_string).collect();
-    let dir = matches!(parts.last().map(String::as_str), Some("mod" | "lib" | "main"));
+    let dir = matches!(
+        parts.last().map(String::as_str),
+        Some("mod" | "lib" | "main")
+    );
     if dir {
         parts.pop();
     }
@@ -73,7 +76,11 @@ fn read_sources(dir: &Path) -> Vec<Source> {
             if p.is_dir() {
                 stack.push(p);
             } else if p.extension().is_some_and(|e| e == "rs") {
-                let rel = p.strip_prefix(dir).unwrap().to_string_lossy().replace('\\', "/");
+                let rel = p
+                    .strip_prefix(dir)
+                    .unwrap()
+                    .to_string_lossy()
+                    .replace('\\', "/");
                 let (module, is_dir_module) = module_path(&rel);
                 let code = strip_comments(&std::fs::read_to_string(&p).expect("read file"));
                 out.push(Source {
@@ -124,7 +131,11 @@ fn expand(prefix: &[String], tree: &str, out: &mut Vec<Vec<String>>) {
         } else {
             let mut p = prefix.to_vec();
             let body = t.split(" as ").next().unwrap_or(t);
-            p.extend(body.split("::").filter(|s| !s.is_empty()).map(str::to_string));
+            p.extend(
+                body.split("::")
+                    .filter(|s| !s.is_empty())
+                    .map(str::to_string),
+            );
             out.push(p);
         }
     }
@@ -186,7 +197,10 @@ fn collect(
         outside_use.push_str(&rest[..i]);
         let after = &rest[i + 3..];
         let end = after.find(';').unwrap_or(after.len());
-        let tree: String = after[..end].chars().filter(|c| !c.is_whitespace()).collect();
+        let tree: String = after[..end]
+            .chars()
+            .filter(|c| !c.is_whitespace())
+            .collect();
         let mut paths = Vec::new();
         expand(&[], &tree, &mut paths);
         out.extend(paths.iter().filter_map(|p| absolute(p)));
@@ -236,7 +250,9 @@ fn find_word(s: &str, word: &str) -> Option<usize> {
 
 /// The file a module path resolves to (its longest prefix that is a file).
 fn resolve<'a>(files: &'a BTreeMap<Vec<String>, String>, path: &[String]) -> Option<&'a String> {
-    (0..=path.len()).rev().find_map(|i| files.get(&path[..i].to_vec()))
+    (0..=path.len())
+        .rev()
+        .find_map(|i| files.get(&path[..i].to_vec()))
 }
 
 /// What is wrong with the sources: downstream or unknown uses, and cycles
@@ -255,7 +271,10 @@ fn check(sources: &[Source]) -> Vec<String> {
         };
         let own_layer = layer_of(own);
         if own_layer.is_none() {
-            problems.push(format!("{}: module `{own}` is not in the layer table", src.rel));
+            problems.push(format!(
+                "{}: module `{own}` is not in the layer table",
+                src.rel
+            ));
             continue;
         }
         for path in paths_of(src) {
@@ -267,7 +286,10 @@ fn check(sources: &[Source]) -> Vec<String> {
                             .iter()
                             .any(|(m, f)| f == target && m.starts_with(&src.module));
                     if target != &src.rel && !ancestor {
-                        edges.entry(src.rel.clone()).or_default().insert(target.clone());
+                        edges
+                            .entry(src.rel.clone())
+                            .or_default()
+                            .insert(target.clone());
                     }
                 }
                 continue;
@@ -308,7 +330,10 @@ fn cycles(edges: &BTreeMap<String, BTreeSet<String>>) -> Vec<String> {
                 0 => visit(w, edges, state, stack, out),
                 1 => {
                     let from = stack.iter().position(|s| s == w).unwrap_or(0);
-                    out.push(format!("import cycle: {} -> {w}", stack[from..].join(" -> ")));
+                    out.push(format!(
+                        "import cycle: {} -> {w}",
+                        stack[from..].join(" -> ")
+                    ));
                 }
                 _ => {}
             }
@@ -330,7 +355,11 @@ fn cycles(edges: &BTreeMap<String, BTreeSet<String>>) -> Vec<String> {
 fn src_follows_the_layer_order() {
     let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
     let problems = check(&read_sources(&src));
-    assert!(problems.is_empty(), "layer order broken:\n{}", problems.join("\n"));
+    assert!(
+        problems.is_empty(),
+        "layer order broken:\n{}",
+        problems.join("\n")
+    );
 }
 
 fn source(rel: &str, code: &str) -> Source {
@@ -349,7 +378,10 @@ fn the_checker_finds_upward_imports_unknown_modules_and_cycles() {
         source("lib.rs", "pub mod optimize;\npub mod planner;"),
         // optimize (layer 8) using planner (layer 9): upward.
         source("optimize/mod.rs", "pub mod a;\npub mod b;"),
-        source("optimize/a.rs", "use crate::{model::CVec, planner::plan};\nuse super::b::X;"),
+        source(
+            "optimize/a.rs",
+            "use crate::{model::CVec, planner::plan};\nuse super::b::X;",
+        ),
         // a.rs -> b.rs -> a.rs: a cycle inside one module.
         source("optimize/b.rs", "pub struct X; fn f() { super::a::g(); }"),
         // an inline path to an unknown module.
@@ -357,18 +389,27 @@ fn the_checker_finds_upward_imports_unknown_modules_and_cycles() {
     ];
     let problems = check(&sources);
     assert!(
-        problems.iter().any(|p| p.starts_with("optimize/a.rs: `crate::planner::plan` points downstream")),
+        problems
+            .iter()
+            .any(|p| p.starts_with("optimize/a.rs: `crate::planner::plan` points downstream")),
         "{problems:?}"
     );
     assert!(
-        problems.iter().any(|p| p.starts_with("planner/mod.rs: `crate::cli::run` is not a module")),
+        problems
+            .iter()
+            .any(|p| p.starts_with("planner/mod.rs: `crate::cli::run` is not a module")),
         "{problems:?}"
     );
     assert!(
-        problems.iter().any(|p| p.contains("import cycle: optimize/a.rs -> optimize/b.rs -> optimize/a.rs")),
+        problems
+            .iter()
+            .any(|p| p.contains("import cycle: optimize/a.rs -> optimize/b.rs -> optimize/a.rs")),
         "{problems:?}"
     );
     // model (layer 3) is upstream of optimize: no complaint about it.
-    assert!(!problems.iter().any(|p| p.contains("crate::model")), "{problems:?}");
+    assert!(
+        !problems.iter().any(|p| p.contains("crate::model")),
+        "{problems:?}"
+    );
     assert_eq!(problems.len(), 3, "{problems:?}");
 }

@@ -509,6 +509,7 @@ fn plan_with_a_bad_upload_url_exits_2_before_planning() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("out");
     let scenario = common::root().join("missions/paper-fig3.toml");
+    let t0 = std::time::Instant::now();
     let o = run_bin(
         &[
             "plan",
@@ -520,11 +521,11 @@ fn plan_with_a_bad_upload_url_exits_2_before_planning() {
         ],
         LIMIT,
     );
+    let elapsed = t0.elapsed();
     assert_eq!(o.code, 2, "{}", o.stderr);
     assert!(
-        o.elapsed < Duration::from_secs(3),
-        "took {:?}: the URL must be rejected before planning",
-        o.elapsed
+        elapsed < Duration::from_secs(3),
+        "took {elapsed:?}: the URL must be rejected before planning"
     );
     assert!(
         o.stderr

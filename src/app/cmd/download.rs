@@ -28,7 +28,7 @@ pub fn run(a: &DownloadArgs, quiet: bool) -> Result<(), AppError> {
         bars.finish();
         let r = r?;
         let autopilot = flavor.unwrap_or(Autopilot::Px4);
-        let file = downloaded_file(&r.items, autopilot, l.url());
+        let file = downloaded_file(&r.items, autopilot, l.address().as_str());
         let mut text = serde_json::to_string_pretty(&file)
             .map_err(|e| AppError::internal(format!("mission JSON: {e}")))?;
         text.push('\n');

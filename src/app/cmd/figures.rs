@@ -355,7 +355,12 @@ mod tests {
     #[test]
     fn short_reasons_name_the_outcome() {
         assert_eq!(short_reason(&Error::Infeasible("t1".into())), "infeasible");
-        assert_eq!(short_reason(&Error::Solver("x".into())), "solver failed");
+        assert_eq!(
+            short_reason(&Error::Solver(crate::error::SolverFailure::DataRejected {
+                reason: "x".into()
+            })),
+            "solver failed"
+        );
         let long = Error::Internal("x".repeat(100));
         assert!(short_reason(&long).ends_with('…'));
     }

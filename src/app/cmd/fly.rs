@@ -331,7 +331,11 @@ fn verdict(r: &FlightReport, stop: Stop) -> Result<(), AppError> {
 }
 
 /// Requests position telemetry, arms, selects the mission mode, starts.
-async fn start_mission(l: &Link, rx: &mut Messages, flavor: Option<Autopilot>) -> Result<(), AppError> {
+async fn start_mission(
+    l: &Link,
+    rx: &mut Messages,
+    flavor: Option<Autopilot>,
+) -> Result<(), AppError> {
     let cc = CommandConfig::default();
     let mut ignore = |_: &MavHeader, _: &MavMessage| {};
     if let Err(e) = command_long(

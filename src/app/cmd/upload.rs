@@ -15,8 +15,8 @@ use crate::app::error::AppError;
 use crate::app::progress::TransferBars;
 use crate::error::Error;
 use crate::link::{
-    upload_and_verify_with_progress, upload_mission_with_progress, flavor_of, Link, LinkAddress, LinkError,
-    Operation, Progress, TransferConfig,
+    flavor_of, upload_and_verify_with_progress, upload_mission_with_progress, Link, LinkAddress,
+    LinkError, Operation, Progress, TransferConfig,
 };
 use crate::mission::{
     build_mission, load_mission, read_mission_json, Autopilot, Finish, Mission, MissionOptions,
@@ -144,7 +144,7 @@ pub async fn send_mission(
             mission.autopilot,
             v.system_id,
             v.component_id,
-            l.url(),
+            l.address().as_str(),
             up.elapsed.as_secs_f64(),
             up.stats.sent,
             up.stats.resends,

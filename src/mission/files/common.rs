@@ -25,7 +25,10 @@ pub(crate) fn core_error(path: &Path, e: crate::error::Error) -> MissionError {
 
 /// Writes `text` to `path` atomically ([`crate::util::write_atomic`]).
 pub(crate) fn write(path: &Path, text: &str) -> Result<(), MissionError> {
-    crate::util::write_atomic(path, text.as_bytes()).map_err(|e| core_error(path, e))
+    crate::util::write_atomic(path, text.as_bytes()).map_err(|e| MissionError::Io {
+        path: e.path,
+        source: e.source,
+    })
 }
 
 /// The whole file as text.

@@ -13,7 +13,7 @@
 
 use std::path::Path;
 
-use mavlink::dialects::common::{MavFrame, MavType};
+use mavlink::dialects::ardupilotmega::{MavFrame, MavType};
 use serde::{Deserialize, Serialize};
 
 use super::common::{bad, home_item, read_text, write};

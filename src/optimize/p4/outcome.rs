@@ -7,7 +7,7 @@ use crate::decision::Decision;
 use crate::evaluate::Violation;
 
 /// The outcome of one trust-region step of P4.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone)]
 pub enum StepOutcome {
     /// The candidate is feasible and not worse: it became the current plan.
     Accepted {
@@ -34,7 +34,7 @@ pub enum StepOutcome {
     /// The conic solve ended with a status other than Solved.
     SolverFailed {
         /// The solver's failure (statuses and settings of every attempt).
-        failure: crate::error::SolverFailure,
+        failure: std::sync::Arc<crate::error::SolverFailure>,
     },
 }
 
@@ -137,14 +137,16 @@ mod tests {
         assert_eq!(worse.objective_w(), Some(130.0));
         assert_eq!(worse.to_string(), "worse than the current plan");
         let failed = StepOutcome::SolverFailed {
-            failure: "solver: P4: Clarabel ended with status MaxIterations".into(),
+            failure: std::sync::Arc::new(crate::error::SolverFailure::DataRejected {
+                reason: "NaN in A".into(),
+            }),
         };
         assert!(!failed.accepted());
         assert_eq!(failed.objective_w(), None);
         // The report's solver status is the failure itself.
         assert_eq!(
             failed.to_string(),
-            "solver: P4: Clarabel ended with status MaxIterations"
+            "solver: problem data rejected by Clarabel: NaN in A"
         );
         let eval = StepOutcome::EvaluationFailed {
             message: "bad".into(),

@@ -94,7 +94,10 @@ fn trial(
     let (prob, vars) = build_p4(sc, cur, rho, opts.path.as_deref());
     let sol = match prob.solve("P4", &opts.settings) {
         Ok(sol) => sol,
-        Err(failure) => return (None, StepOutcome::SolverFailed { failure }, 0.0),
+        Err(failure) => {
+            let failure = std::sync::Arc::new(failure);
+            return (None, StepOutcome::SolverFailed { failure }, 0.0);
+        }
     };
     let solver_seconds = sol.seconds + sol.failed_seconds;
     let cand = decision_of(sc, cur, &vars, &sol.x);
