@@ -144,7 +144,7 @@ pub async fn send_mission(
             mission.autopilot,
             v.system_id,
             v.component_id,
-            l.address(),
+            l.address().as_str(),
             up.elapsed.as_secs_f64(),
             up.stats.sent,
             up.stats.resends,
