@@ -11,8 +11,8 @@
 //! 3. [`error`] — the core [`Error`] (typed solver outcomes, [`Error::Cancelled`]);
 //! 4. [`model`] — the paper's channel, sensing and propulsion models;
 //! 5. [`bound`] — the certified lower bound;
-//! 6. [`plan`] — the `plan.json` types;
-//! 7. [`evaluate`] — the exact figures and violations of a plan;
+//! 6. [`plan`](mod@plan) — the `plan.json` types;
+//! 7. [`evaluate`](mod@evaluate) — the exact figures and violations of a plan;
 //! 8. [`decision`] — a [`Decision`] assembled into a plan;
 //! 9. [`optimize`] — conic blocks, the heuristic, P2, P4, arcs, zero-forcing;
 //! 10. [`planner`] — one function per scheme ([`planner::plan`]);

@@ -77,7 +77,7 @@ fn missing_notes(runs: &[Run]) -> Vec<String> {
         .collect()
 }
 
-/// A map of trajectories q[0..N] with users, targets, start, end and the
+/// A map of trajectories q\[0..N\] with users, targets, start, end and the
 /// hover (sensing) points; Fig. 3(a) and the plan plot's map.
 pub struct Trajectories<'a> {
     /// The caption.
@@ -99,8 +99,8 @@ impl Trajectories<'_> {
         }
     }
 
-    /// Rows `series,label,n,x_m,y_m,hovering`: every q[n] of every plan
-    /// (label = the target sensed in slot n+1, which starts at q[n]), then
+    /// Rows `series,label,n,x_m,y_m,hovering`: every q\[n\] of every plan
+    /// (label = the target sensed in slot n+1, which starts at q\[n\]), then
     /// the users, targets, start and end.
     pub fn csv_records(&self) -> Vec<Vec<String>> {
         let mut rows = vec![["series", "label", "n", "x_m", "y_m", "hovering"]
@@ -305,7 +305,7 @@ impl Draw for Trajectories<'_> {
     }
 }
 
-/// Fig. 3(b): |v[n]| of each scheme against time, with the speed that
+/// Fig. 3(b): |v\[n\]| of each scheme against time, with the speed that
 /// minimises the propulsion power P(V) as a dashed line.
 struct Speed {
     panel: StepPanel,
@@ -340,7 +340,7 @@ impl Speed {
         }
     }
 
-    /// Rows `n,t_start_s,t_end_s,<scheme>…`: |v[n]| in m/s; empty where a
+    /// Rows `n,t_start_s,t_end_s,<scheme>…`: |v\[n\]| in m/s; empty where a
     /// scheme has no plan.
     fn csv_records(&self) -> Vec<Vec<String>> {
         step_csv(&self.panel)

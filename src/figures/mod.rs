@@ -2,7 +2,7 @@
 //! ([`plan_plots`]), drawn with plotters as SVG and PNG, each with the CSV of
 //! the numbers it plots.
 //!
-//! Downstream of [`crate::plan`]: this module draws plans, it never makes one
+//! Downstream of [`crate::plan::Plan`]: this module draws plans, it never makes one
 //! (the sweep that makes them is the `figures` command of the binary). PNG text is
 //! rasterised by plotters' `ab_glyph` backend from the bundled DejaVu Sans
 //! (`assets/fonts/`, Bitstream Vera licence), so a machine without system
@@ -24,7 +24,7 @@ use crate::error::{Error, Result};
 use crate::plan::Plan;
 use crate::util::write_atomic;
 
-/// The font family every figure uses; [`register_fonts`] binds it (and the
+/// The font family every figure uses; `register_fonts` binds it (and the
 /// other generic families) to the bundled DejaVu Sans.
 pub const FONT: &str = "sans-serif";
 
@@ -149,7 +149,7 @@ pub const NO_TARGETS_COLOR: RGBColor = RGBColor(110, 110, 110);
 /// Dark red of the notes about missing curves.
 const NOTE_COLOR: RGBColor = RGBColor(160, 20, 20);
 
-/// |v[n]| of every slot n = 1..N.
+/// |v\[n\]| of every slot n = 1..N.
 pub fn speeds(plan: &Plan) -> Vec<f64> {
     plan.slots
         .iter()
@@ -157,8 +157,8 @@ pub fn speeds(plan: &Plan) -> Vec<f64> {
         .collect()
 }
 
-/// q[0], …, q[N]: slot n starts at q[n−1] = `slots[n-1].position` and ends at
-/// q[n] = q[n−1] + v[n]·δt (C8, erratum 7).
+/// q\[0\], …, q\[N\]: slot n starts at q\[n−1\] = `slots[n-1].position` and ends at
+/// q\[n\] = q\[n−1\] + v\[n\]·δt (C8, erratum 7).
 pub fn path_points(plan: &Plan) -> Vec<(f64, f64)> {
     let mut pts: Vec<(f64, f64)> = plan
         .slots
@@ -174,7 +174,7 @@ pub fn path_points(plan: &Plan) -> Vec<(f64, f64)> {
     pts
 }
 
-/// Where the plan hovers to sense: q[n−1] of each sensing slot n.
+/// Where the plan hovers to sense: q\[n−1\] of each sensing slot n.
 pub fn hover_points(plan: &Plan) -> Vec<(f64, f64)> {
     plan.slots
         .iter()
@@ -252,7 +252,7 @@ pub struct StepSeries {
 }
 
 /// A chart of per-slot values against time: slot n is drawn flat over
-/// [(n−1)δt, nδt]. Used for Fig. 3(b) and the plan plots.
+/// \[(n−1)δt, nδt\]. Used for Fig. 3(b) and the plan plots.
 pub struct StepPanel {
     /// The caption.
     pub title: String,
