@@ -1,6 +1,6 @@
 //! What the optimiser decides ([`Decision`]: trajectory, schedule, beams)
 //! and its assembly into a [`Plan`] whose every figure the evaluator wrote
-//! ([`finish_plan`]). Downstream of [`crate::evaluate`], upstream of the
+//! ([`finish_plan`]). Downstream of [`crate::evaluate`](mod@crate::evaluate), upstream of the
 //! optimiser, which judges every candidate by the exact figures.
 
 use crate::error::Result;

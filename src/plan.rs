@@ -1,7 +1,7 @@
 //! The plan file (`plan.json`, format `isac-plan/1`, see `shared/spec/plan-format.md`):
 //! the one hand-over between the optimiser and everything after it.
 //!
-//! A plan holds enough to recompute every figure it states; [`crate::evaluate`]
+//! A plan holds enough to recompute every figure it states; [`crate::evaluate`](mod@crate::evaluate)
 //! does exactly that.
 
 use std::path::Path;

@@ -11,11 +11,13 @@ use serde::{Deserialize, Serialize};
 /// for TOML syntax errors, the line and column.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ScenarioError {
+    /// The scenario file (as given on the command line).
     pub file: PathBuf,
     /// Dotted key path (`uav.v_max_mps`, `targets[1].rcs_m2`), when known.
     pub key: Option<String>,
     /// 1-based line and column of a syntax or type error.
     pub line_col: Option<(usize, usize)>,
+    /// What is wrong, in words.
     pub message: String,
 }
 
@@ -38,6 +40,7 @@ impl std::error::Error for ScenarioError {}
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct MissionSection {
+    /// Mission name, shown in summaries and exported files.
     pub name: String,
     /// T, total flying time in s.
     pub duration_s: f64,
@@ -49,8 +52,10 @@ pub struct MissionSection {
     pub start: [f64; 2],
     /// q_F
     pub end: [f64; 2],
+    /// Whether the UAV starts at rest (v\[0\] = 0); default true.
     #[serde(default = "yes")]
     pub start_at_rest: bool,
+    /// Whether the UAV ends at rest (v\[N\] = 0); default true.
     #[serde(default = "yes")]
     pub end_at_rest: bool,
 }
@@ -63,8 +68,11 @@ fn yes() -> bool {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Origin {
+    /// Latitude of the local frame's origin, degrees (WGS84).
     pub lat_deg: f64,
+    /// Longitude of the local frame's origin, degrees (WGS84).
     pub lon_deg: f64,
+    /// Home altitude above mean sea level in m (default 0).
     #[serde(default)]
     pub alt_amsl_m: f64,
 }
@@ -97,13 +105,18 @@ pub struct Rotor {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Uav {
+    /// V_max, the speed limit (C14) in m/s.
     pub v_max_mps: f64,
+    /// a_max, the acceleration limit (C15) in m/s².
     pub a_max_mps2: f64,
     /// M, antennas of the uniform linear array.
     pub antennas: i64,
+    /// Element spacing of the array in wavelengths (default ½).
     #[serde(default = "half")]
     pub antenna_spacing_wavelengths: f64,
+    /// P_max, the transmit power limit (C5) in dBm.
     pub p_max_dbm: f64,
+    /// The propulsion model's parameters.
     pub rotor: Rotor,
 }
 
@@ -115,7 +128,9 @@ fn half() -> f64 {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ChannelSection {
+    /// β₀, the channel power gain at 1 m, in dB.
     pub beta0_db: f64,
+    /// σ², the users' receiver noise power, in dBm.
     pub noise_dbm: f64,
 }
 
@@ -123,7 +138,9 @@ pub struct ChannelSection {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SensingSection {
+    /// σ_s², the sensing receiver's noise power, in dBm.
     pub noise_dbm: f64,
+    /// Power of the desired beampattern R_d towards the target, in dBm (C3).
     pub desired_power_dbm: f64,
     /// C3: ‖Σ_k W_k − R_d‖_F ≤ tolerance·‖R_d‖_F.
     pub beampattern_tolerance: f64,
@@ -133,7 +150,9 @@ pub struct SensingSection {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct User {
+    /// The user's name (unique).
     pub name: String,
+    /// Ground position (east, north) in m in the local frame.
     pub position: [f64; 2],
     /// R_min^k in bps/Hz, average over the mission (C2).
     pub min_rate_bps_hz: f64,
@@ -143,7 +162,9 @@ pub struct User {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Target {
+    /// The target's name (unique).
     pub name: String,
+    /// Ground position (east, north) in m in the local frame.
     pub position: [f64; 2],
     /// ϑ_e
     pub rcs_m2: f64,
@@ -159,8 +180,10 @@ pub struct Target {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SolverSection {
+    /// Most alternation rounds of Algorithm 1 (default 30).
     #[serde(default = "default_iters")]
     pub max_iterations: i64,
+    /// Relative decrease of the objective below which the alternation stops (default 1e-3).
     #[serde(default = "default_tol")]
     pub tolerance: f64,
 }
@@ -185,14 +208,22 @@ impl Default for SolverSection {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Scenario {
+    /// `[mission]`.
     pub mission: MissionSection,
+    /// `[origin]`.
     pub origin: Origin,
+    /// `[uav]`.
     pub uav: Uav,
+    /// `[channel]`.
     pub channel: ChannelSection,
+    /// `[sensing]`.
     pub sensing: SensingSection,
+    /// `[[users]]`, the K downlink users (at least one).
     pub users: Vec<User>,
+    /// `[[targets]]`, the E sensing targets (may be empty).
     #[serde(default)]
     pub targets: Vec<Target>,
+    /// `[solver]`, optional.
     #[serde(default)]
     pub solver: SolverSection,
 }

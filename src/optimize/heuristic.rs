@@ -37,7 +37,7 @@ pub enum Via {
 pub struct Trajectory {
     /// q[n−1], n = 1..N.
     pub positions: Vec<[f64; 2]>,
-    /// v[n].
+    /// v\[n\].
     pub velocities: Vec<[f64; 2]>,
     /// Target sensed in slot n.
     pub sensing: Vec<Option<usize>>,
@@ -358,7 +358,7 @@ pub fn heuristic_path(sc: &Scenario, via: Via) -> Result<Vec<[f64; 2]>> {
 }
 
 /// [`heuristic_trajectory`] with the discrete choices given: the polyline
-/// ([`via_nodes`]), each target's hover slots, the slots of each leg
+/// (`via_nodes`), each target's hover slots, the slots of each leg
 /// (cruise as near the power-minimising speed as the budget allows, spare
 /// slots to the fastest legs, then `choice.moves`), each leg's speed
 /// profile, and the slots assembled.

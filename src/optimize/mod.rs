@@ -3,7 +3,6 @@
 //! and the baselines' pieces (arcs, zero-forcing).
 
 pub mod arcs;
-pub mod cancel;
 pub mod conic;
 pub mod geometry;
 pub mod heuristic;

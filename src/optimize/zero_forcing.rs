@@ -1,9 +1,9 @@
 //! Baseline 2's beamformers (Section IV): zero-forcing information beams
 //! with power allocation, plus one dedicated sensing beam in sensing slots.
 //!
-//! - Directions: f_k[n] = column k of H (Hᴴ H)⁻¹, H = [h_1 … h_K] at q[n−1], so
+//! - Directions: f_k\[n\] = column k of H (Hᴴ H)⁻¹, H = [h_1 … h_K] at q[n−1], so
 //!   h_iᴴ f_k = δ_ik (no inter-user interference; needs M ≥ K).
-//! - Sensing beam: s[n] = √(c_e P_d/M)·a₀, so s sᴴ = c_e R_d with the
+//! - Sensing beam: s\[n\] = √(c_e P_d/M)·a₀, so s sᴴ = c_e R_d with the
 //!   heuristic's per-target scale c_e (within the C3 tolerance; the hover
 //!   slots were counted for it), and the target's SNR is what they were
 //!   chosen for. Sensing slots carry no information beam (it would add to

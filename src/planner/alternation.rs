@@ -7,8 +7,8 @@ use std::time::Instant;
 
 use crate::decision::{finish_plan, Decision};
 use crate::error::Result;
+use crate::observe::checkpoint;
 use crate::observe::{Event, Observer, Phase, Recovery};
-use crate::optimize::cancel::checkpoint;
 use crate::optimize::p2::{solve_p2, P2Options};
 use crate::optimize::p4::{solve_p4, P4Options, P4Result, StepOutcome};
 use crate::plan::{Iteration, SolveReport};

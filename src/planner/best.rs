@@ -9,9 +9,9 @@ use itertools::Itertools;
 use crate::decision::{finish_plan, Decision};
 use crate::error::{Error, Result};
 use crate::model::power::{min_power_speed, propulsion_power};
+use crate::observe::checkpoint;
 use crate::observe::{Event, InitialCandidate, InitialKind, Observer, Phase, Recovery};
 use crate::optimize::arcs::lengthen;
-use crate::optimize::cancel::checkpoint;
 use crate::optimize::geometry::vec2;
 use crate::optimize::heuristic::{
     decision_of_trajectory, heuristic_trajectory, heuristic_trajectory_with, shortest_order,

@@ -6,7 +6,6 @@ use crate::decision::{finish_plan, Decision};
 use crate::error::{Error, Result};
 use crate::evaluate::Evaluation;
 use crate::observe::Observer;
-use crate::optimize::cancel::cancelled;
 use crate::optimize::p2::P2Result;
 use crate::plan::{Plan, SolveReport};
 use crate::scenario::Scenario;
@@ -74,6 +73,6 @@ pub fn unless_cancelled(observer: &dyn Observer, e: Error) -> Result<Error> {
     }
     match crate::observe::checkpoint(observer) {
         Ok(()) => Ok(e),
-        Err(c) => Err(cancelled(c)),
+        Err(c) => Err(c.into()),
     }
 }

@@ -22,8 +22,8 @@ pub mod proposed;
 mod tests;
 
 use crate::error::Result;
+use crate::observe::checkpoint;
 use crate::observe::{Event, Observer, Phase};
-use crate::optimize::cancel::checkpoint;
 use crate::plan::Plan;
 use crate::planner::common::unless_cancelled;
 use crate::scenario::Scenario;

@@ -6,14 +6,13 @@
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
 use crate::link::{Operation, Progress};
-use crate::observe::{CancelToken, Observer};
+use crate::observe::Observer;
 
 /// The figures sweep: a bar of plans made (hidden when quiet); as the jobs'
-/// observer it shows none of their events (they run in parallel) and stops
-/// them when its token is cancelled.
+/// observer it shows none of their events (they run in parallel, and a
+/// sweep is stopped with the process).
 pub struct SweepProgress {
     bar: ProgressBar,
-    cancel: CancelToken,
 }
 
 impl SweepProgress {
@@ -30,10 +29,7 @@ impl SweepProgress {
             }
             bar
         };
-        SweepProgress {
-            bar,
-            cancel: CancelToken::new(),
-        }
+        SweepProgress { bar }
     }
 
     /// One more plan made (or failed).
@@ -47,11 +43,7 @@ impl SweepProgress {
     }
 }
 
-impl Observer for SweepProgress {
-    fn should_stop(&self) -> bool {
-        self.cancel.is_cancelled()
-    }
-}
+impl Observer for SweepProgress {}
 
 /// The progress bars of one vehicle command: one bar per operation (upload,
 /// then the verification download), on stderr; hidden with `-q` (and by

@@ -105,7 +105,7 @@ impl SolveSettings {
 }
 
 extern "C" {
-    /// OpenBLAS's run-time thread setting (libopenblas, linked through openblas-src).
+    /// OpenBLAS's run-time thread setting (libopenblas, linked by `build.rs`).
     fn openblas_set_num_threads(num_threads: std::os::raw::c_int);
 }
 

@@ -1,5 +1,5 @@
-//! The centro-Hermitian real basis of P2: every matrix P2 uses (H̄_k[n],
-//! G_e[n], R_d) is centro-Hermitian for a ULA, so in the basis Q below they
+//! The centro-Hermitian real basis of P2: every matrix P2 uses (H̄_k\[n\],
+//! G_e\[n\], R_d) is centro-Hermitian for a ULA, so in the basis Q below they
 //! are all real, and W' = Qᴴ W Q can be real symmetric (M×M PSD cones
 //! instead of the 2M×2M real embedding of a Hermitian W).
 
@@ -88,9 +88,9 @@ pub fn real_basis(m: usize, geo: &Geometry, r_d: &CMat) -> BasisData {
 pub struct BasisData {
     /// Q if the data are real in it, else None.
     pub basis: Option<CMat>,
-    /// H̄_k[n] per slot and user.
+    /// H̄_k\[n\] per slot and user.
     pub hbar: Vec<Vec<CMat>>,
-    /// G_e[n] per slot and candidate.
+    /// G_e\[n\] per slot and candidate.
     pub g: Vec<Vec<CMat>>,
     /// R_d.
     pub r_d: CMat,

@@ -12,7 +12,7 @@ use crate::optimize::conic::{
     HermVar,
 };
 
-/// C1: Σ_k Tr(W_k[n]) ≤ P_max, with W = ω W' (ω the slot's power unit).
+/// C1: Σ_k Tr(W_k\[n\]) ≤ P_max, with W = ω W' (ω the slot's power unit).
 pub fn c1_block(w: &[HermVar], p_max: f64, omega: f64) -> Block {
     let mut e = Affine::constant(p_max);
     for wk in w {
@@ -62,7 +62,7 @@ pub fn c2c_log_block(r: usize, mu: usize, t: f64) -> Block {
     log_block(Affine::var(r, 1.0), Affine::var(mu, t).plus_const(1.0))
 }
 
-/// C2c, the average over N slots: Σ_n r_k[n] ≥ N·R_min·ln 2 (r in nats;
+/// C2c, the average over N slots: Σ_n r_k\[n\] ≥ N·R_min·ln 2 (r in nats;
 /// `r` may leave out slots whose rate is counted as zero).
 pub fn c2c_sum_block(r: &[usize], n_slots: usize, r_min: f64) -> Block {
     let mut e = Affine::constant(-(n_slots as f64) * r_min * std::f64::consts::LN_2);
@@ -129,7 +129,7 @@ pub fn c3_block(wt: &[HermVar], alpha: usize, r_d: &CMat, bound: f64) -> Block {
     soc_block(Affine::var(alpha, bound), coords)
 }
 
-/// C4: Σ_n Σ_k Tr(W̃_{k,e}[n] G_e[n]) ≥ SNR_e^th.
+/// C4: Σ_n Σ_k Tr(W̃_{k,e}\[n\] G_e\[n\]) ≥ SNR_e^th.
 pub fn c4_block(terms: &[(HermVar, &CMat)], threshold: f64) -> Block {
     let mut e = Affine::constant(-threshold);
     for (w, g) in terms {

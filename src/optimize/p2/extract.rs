@@ -34,7 +34,7 @@ pub fn principal_beam(w: &CMat) -> (CVec, f64) {
     (u * Complex64::new(lmax.sqrt(), 0.0), (lmax / tr).min(1.0))
 }
 
-/// A W_k[n] with less than this share of the slot's largest trace is left
+/// A W_k\[n\] with less than this share of the slot's largest trace is left
 /// out of the raw rank-one ratio: it is the interior-point method's residue
 /// of a zero matrix (measured on paper-fig3: ~1e-3 of the slot's power, the
 /// far user's W in a slot where water-filling gives it nothing). Its beam is

@@ -15,11 +15,11 @@ use crate::scenario::Scenario;
 /// The fixed geometry of one P2 instance.
 #[derive(Debug, Clone)]
 pub struct Geometry {
-    /// H̄_k[n] = h_k h_kᴴ / σ².
+    /// H̄_k\[n\] = h_k h_kᴴ / σ².
     pub hbar: Vec<Vec<CMat>>,
-    /// h_k[n] (for rates of extracted beams).
+    /// h_k\[n\] (for rates of extracted beams).
     pub h: Vec<Vec<CVec>>,
-    /// Candidate targets per slot with G_e[n] = c_e(q) a aᴴ, so the slot's SNR is Tr(W G).
+    /// Candidate targets per slot with G_e\[n\] = c_e(q) a aᴴ, so the slot's SNR is Tr(W G).
     pub candidates: Vec<Vec<(usize, CMat)>>,
 }
 

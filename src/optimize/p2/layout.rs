@@ -4,7 +4,7 @@
 //! couple slots (C2c's averages, C4, C6), and the joint problem of one SCA
 //! round ([`build_round`]).
 //!
-//! Presolve: α_{e,n} and the W̃_{k,e}[n] exist only where the fixed trajectory
+//! Presolve: α_{e,n} and the W̃_{k,e}\[n\] exist only where the fixed trajectory
 //! hovers at rest within the hover radius of target e (C7, C10); everywhere
 //! else α_{e,n} = 0 is fixed before the problem is built.
 
@@ -26,17 +26,17 @@ use crate::scenario::Scenario;
 /// Variable layout of one P2 instance.
 #[derive(Debug, Clone)]
 pub struct Layout {
-    /// W'_k[n]; W_k[n] = ω_n W'_k[n].
+    /// W'_k\[n\]; W_k\[n\] = ω_n W'_k\[n\].
     pub w: Vec<Vec<HermVar>>,
     /// ω_n, the power unit of slot n (W).
     pub unit: Vec<f64>,
     /// Per slot, per candidate: (target, α index, W̃_{k,e} per user).
     pub cand: Vec<Vec<(usize, usize, Vec<HermVar>)>>,
-    /// μ'_k[n] (scaled SINR auxiliary of C2a), per slot and user with rate rows.
+    /// μ'_k\[n\] (scaled SINR auxiliary of C2a), per slot and user with rate rows.
     pub mu: Vec<Vec<usize>>,
-    /// φ'_k[n] (scaled interference-plus-noise auxiliary of C2a/C2b).
+    /// φ'_k\[n\] (scaled interference-plus-noise auxiliary of C2a/C2b).
     pub phi: Vec<Vec<usize>>,
-    /// r_k[n], the rate of C2c in nats.
+    /// r_k\[n\], the rate of C2c in nats.
     pub r: Vec<Vec<usize>>,
     /// Each slot's variables, `start..end` (see [`push_slot`]).
     pub slots: Vec<(usize, usize)>,
@@ -82,9 +82,9 @@ pub struct P2Frame {
     /// Q of [`real_basis`] if P2 is built in that basis (W' = Qᴴ W Q real
     /// symmetric, M×M PSD cones instead of 2M×2M), else None.
     pub basis: Option<CMat>,
-    /// H̄_k[n], G_e[n] and R_d in the basis the problem is built in.
+    /// H̄_k\[n\], G_e\[n\] and R_d in the basis the problem is built in.
     pub hbar: Vec<Vec<CMat>>,
-    /// G_e[n] per slot and candidate.
+    /// G_e\[n\] per slot and candidate.
     pub g: Vec<Vec<CMat>>,
 }
 
@@ -150,11 +150,11 @@ pub struct SlotVars {
     pub start: usize,
     /// One past its last variable.
     pub end: usize,
-    /// W'_k[n] per user.
+    /// W'_k\[n\] per user.
     pub w: Vec<HermVar>,
     /// Per candidate: (target, α index, W̃_{k,e} per user).
     pub cand: Vec<(usize, usize, Vec<HermVar>)>,
-    /// ω_n G_e[n] per candidate (the C4 coefficients in the slot's unit).
+    /// ω_n G_e\[n\] per candidate (the C4 coefficients in the slot's unit).
     pub g: Vec<CMat>,
     /// μ'_k per user with rate rows.
     pub mu: Vec<usize>,

@@ -1,9 +1,9 @@
-//! P2 (Section III-A): beamforming covariances W_k[n] and the sensing
+//! P2 (Section III-A): beamforming covariances W_k\[n\] and the sensing
 //! schedule α_{e,n} for a fixed trajectory, by semidefinite relaxation, the
 //! big-M method (C12–C15) and SCA, solved with Clarabel.
 //!
 //! The files, in the order they use each other:
-//! [`options`] and [`result`] (what goes in and out), [`geometry`] (channels
+//! [`options`] and [`result`] (what goes in and out), [`geometry`](mod@geometry) (channels
 //! and sensing candidates along the trajectory), [`basis`] (the real basis
 //! the data are built in), [`blocks`] (one function per constraint),
 //! [`point`] (the SCA point), [`layout`] (the variables and the assembly of

@@ -9,9 +9,9 @@ use crate::scenario::Scenario;
 /// The SCA point (μᵗ, φ̄ᵗ, αᵗ) around which C2a and C11b are linearised.
 #[derive(Debug, Clone)]
 pub struct ScaPoint {
-    /// μᵗ_k[n], the SINR at the point.
+    /// μᵗ_k\[n\], the SINR at the point.
     pub mu: Vec<Vec<f64>>,
-    /// φ̄ᵗ_k[n] = 1 + interference/σ² at the point.
+    /// φ̄ᵗ_k\[n\] = 1 + interference/σ² at the point.
     pub phi: Vec<Vec<f64>>,
     /// αᵗ per slot and candidate (same order as the candidates).
     pub alpha: Vec<Vec<f64>>,

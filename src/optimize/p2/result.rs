@@ -23,7 +23,7 @@ pub struct P2Round {
 pub struct P2Result {
     /// The trajectory as given, with the new schedule and extracted beams.
     pub decision: Decision,
-    /// The SDP's W_k[n].
+    /// The SDP's W_k\[n\].
     pub covariances: Vec<Vec<CMat>>,
     /// The SCA rounds, in order.
     pub rounds: Vec<P2Round>,
@@ -33,7 +33,7 @@ pub struct P2Result {
     /// [`crate::optimize::p2::extract::extract_beams`]): 1 in slots without
     /// sensing, λ₁/Tr of the dropped covariance in sensing slots.
     pub rank_one_worst_ratio: f64,
-    /// min over slots and users of λ₁/Tr(W_k[n]) of the solver's raw W
+    /// min over slots and users of λ₁/Tr(W_k\[n\]) of the solver's raw W
     /// (W carrying at least [`crate::optimize::p2::extract::BEAM_SHARE`] of
     /// their slot's largest trace).
     pub raw_rank_one_worst_ratio: f64,

@@ -8,7 +8,7 @@
 //! E slot counts. C4 and C6 involve only the slots that may sense (the
 //! presolve's candidates), so those slots — the *core* — stay together in a
 //! small master problem; every other slot is a communication-only slot that
-//! touches the rest of the problem through its K per-slot rates r_k[n] alone.
+//! touches the rest of the problem through its K per-slot rates r_k\[n\] alone.
 //!
 //! - **Master** (restricted): the core slots' full P2 blocks, plus for each
 //!   communication slot n a convex combination Σ_j θ_{n,j} = 1 of known
@@ -17,7 +17,7 @@
 //!   slack at a large cost, so the master is feasible from the first column).
 //!   Its duals λ_k on the rate rows price a nat of user k's rate.
 //! - **Pricing**: for each communication slot, independently (in parallel),
-//!   min cost_n(x) − Σ_k λ_k r_k[n] over that slot's P2 blocks — a small SDP
+//!   min cost_n(x) − Σ_k λ_k r_k\[n\] over that slot's P2 blocks — a small SDP
 //!   with K PSD cones. Its optimum minus the best known column's value is the
 //!   slot's reduced cost rc_n ≤ 0; a column with rc_n < 0 is added.
 //! - **Bounds**: the master's objective is an upper bound on the round's
@@ -72,7 +72,7 @@ pub struct Column {
     pub x: Vec<f64>,
     /// Its share of the objective (objective units).
     pub cost: f64,
-    /// Its rates r_k[n], nats.
+    /// Its rates r_k\[n\], nats.
     pub r: Vec<f64>,
 }
 
@@ -83,11 +83,11 @@ impl Column {
     }
 }
 
-/// Where a round starts: every slot's covariances W_k[n] (the previous
+/// Where a round starts: every slot's covariances W_k\[n\] (the previous
 /// round's solution, or the initial plan's beams), and the previous prices.
 #[derive(Debug, Clone)]
 pub struct SlotWarmStart {
-    /// W_k[n] per slot and user, W.
+    /// W_k\[n\] per slot and user, W.
     pub covariances: Vec<Vec<CMat>>,
     /// The previous round's rate prices λ_k (None in round 1).
     pub lambda: Option<Vec<f64>>,
@@ -133,7 +133,7 @@ pub fn slot_cost(sv: &SlotVars, fr: &P2Frame, slot: usize, x: &[f64]) -> f64 {
         / (fr.n as f64 * fr.obj_unit)
 }
 
-/// Pricing: min cost_n − Σ_k λ_k r_k[n] over slot n's P2 blocks (objective
+/// Pricing: min cost_n − Σ_k λ_k r_k\[n\] over slot n's P2 blocks (objective
 /// multiplied by N for Clarabel, which sees O(1) numbers then).
 pub fn price_slot(rd: &RoundData, slot: usize, lambda: &[f64]) -> Result<Priced> {
     let fr = rd.frame;
@@ -154,7 +154,7 @@ pub fn price_slot(rd: &RoundData, slot: usize, lambda: &[f64]) -> Result<Priced>
     Ok((col, sol.iterations, sol.seconds + sol.failed_seconds))
 }
 
-/// A column of slot n from given covariances W_k[n] (the previous round's
+/// A column of slot n from given covariances W_k\[n\] (the previous round's
 /// solution, or the initial plan's beams w wᴴ): W as given, the auxiliaries
 /// at this round's SCA point — computed from that W — where C2a holds with
 /// equality and r = ln(1 + μ), so the column satisfies the round's rows.

@@ -1,4 +1,4 @@
-//! Reading one SCA round's solution back: W_k[n], the next SCA point, the
+//! Reading one SCA round's solution back: W_k\[n\], the next SCA point, the
 //! transmit power, the sensing schedule α and its fractional entries (C11).
 
 use num_complex::Complex64;
@@ -15,7 +15,7 @@ pub fn alpha_value(alpha: usize, x: &[f64]) -> f64 {
     x[alpha].clamp(0.0, 1.0)
 }
 
-/// W_k[n] = ω_n W'_k[n] of a solution.
+/// W_k\[n\] = ω_n W'_k\[n\] of a solution.
 pub fn covariances_of(lay: &Layout, x: &[f64]) -> Vec<Vec<CMat>> {
     lay.w
         .iter()
@@ -72,7 +72,7 @@ pub fn sca_point_from_covariances(
     ScaPoint { mu, phi, alpha }
 }
 
-/// The mean transmit power Σ_n ω_n Σ_k Tr(W'_k[n]) / N of a solution, W.
+/// The mean transmit power Σ_n ω_n Σ_k Tr(W'_k\[n\]) / N of a solution, W.
 pub fn transmit_power(lay: &Layout, x: &[f64]) -> f64 {
     let n = lay.w.len();
     lay.w

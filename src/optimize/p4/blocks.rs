@@ -12,7 +12,7 @@ fn var2(i: [usize; 2], c: f64) -> [Affine; 2] {
     [Affine::var(i[0], c), Affine::var(i[1], c)]
 }
 
-/// C8: q[i+1] − q[i] − v[i]·δt = 0.
+/// C8: q[i+1] − q\[i\] − v\[i\]·δt = 0.
 pub fn kinematics_block(q0: [usize; 2], q1: [usize; 2], v: [usize; 2], dt: f64) -> Block {
     zero_block(
         (0..2)
@@ -45,7 +45,7 @@ pub fn hover_block(v: [usize; 2]) -> Block {
     zero_block(var2(v, 1.0).to_vec())
 }
 
-/// C9: ‖v[i] − v[i−1]‖ ≤ a_max·δt; `prev` None means from (or to) rest.
+/// C9: ‖v\[i\] − v[i−1]‖ ≤ a_max·δt; `prev` None means from (or to) rest.
 pub fn accel_block(prev: Option<[usize; 2]>, v: [usize; 2], dv_max: f64) -> Block {
     let rows = (0..2)
         .map(|d| {
@@ -139,7 +139,7 @@ pub fn induced_blocks(
     ]
 }
 
-/// C2c's average: Σ_n r_k[n] + (the fixed slots' exact rates, nats) ≥ N·R_min·ln 2.
+/// C2c's average: Σ_n r_k\[n\] + (the fixed slots' exact rates, nats) ≥ N·R_min·ln 2.
 pub fn rate_sum_block(r: &[usize], fixed_nats: f64, n_slots: usize, r_min: f64) -> Block {
     let mut e = Affine::constant(fixed_nats - n_slots as f64 * r_min * std::f64::consts::LN_2);
     for &ri in r {

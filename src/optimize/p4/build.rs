@@ -16,12 +16,12 @@ use crate::optimize::p4::rates::{slot_rate, RateRows};
 use crate::scenario::Scenario;
 
 /// Variable indices of one P4 instance (slot i is 0-based: it starts at
-/// q[i] and flies v[i], so q[i+1] = q[i] + v[i]·δt).
+/// q\[i\] and flies v\[i\], so q[i+1] = q\[i\] + v\[i\]·δt).
 #[derive(Debug, Clone)]
 pub struct P4Vars {
-    /// q[i], i = 0..=N (q[N] is the end point).
+    /// q\[i\], i = 0..=N (q\[N\] is the end point).
     pub q: Vec<[usize; 2]>,
-    /// v[i] per slot.
+    /// v\[i\] per slot.
     pub v: Vec<[usize; 2]>,
     /// Zeng's y (induced-power factor) per slot.
     pub y: Vec<usize>,
@@ -31,7 +31,7 @@ pub struct P4Vars {
     pub s: Vec<usize>,
     /// c ≥ ‖v‖³ per slot.
     pub c: Vec<usize>,
-    /// The path segment (a, b) that q[i] is held on, per slot (None: free,
+    /// The path segment (a, b) that q\[i\] is held on, per slot (None: free,
     /// fixed or hovering).
     pub segments: Vec<Option<([f64; 2], [f64; 2])>>,
 }

@@ -1,8 +1,8 @@
-//! P4 (Section III-B): trajectory q[n] and velocity v[n] for fixed
+//! P4 (Section III-B): trajectory q\[n\] and velocity v\[n\] for fixed
 //! beamformers and sensing schedule, by SCA with a trust region, solved with
 //! Clarabel.
 //!
-//! - Kinematics C8 (erratum 7: q[n] = q[n−1] + v[n]·δt, slot n evaluated at
+//! - Kinematics C8 (erratum 7: q\[n\] = q[n−1] + v\[n\]·δt, slot n evaluated at
 //!   q[n−1]), start and end fixed, C9 acceleration (from and to rest where the
 //!   scenario says so), C10 speed, v = 0 in sensing slots ([`blocks`]).
 //! - Sensing slots keep their positions (erratum 8: P4 as printed leaves C4

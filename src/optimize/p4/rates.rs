@@ -11,7 +11,7 @@ use crate::scenario::Scenario;
 
 /// G(s) = β₀²·|a(s)ᴴ w|², the beam's gain at a user at squared distance s
 /// (a(s) the steering vector at cos θ = H/√s), so |h_kᴴ w|² = G(s_k)/s_k;
-/// the paper's J_k[n] (eq. (J)) is G for the user's own beam.
+/// the paper's J_k\[n\] (eq. (J)) is G for the user's own beam.
 pub fn beam_gain(sc: &Scenario, s: f64, w: &CVec) -> f64 {
     let a = steering_vector_cos(
         sc.altitude() / s.sqrt(),

@@ -7,8 +7,8 @@ use std::time::Instant;
 
 use crate::decision::{finish_plan, Decision};
 use crate::error::Result;
+use crate::observe::checkpoint;
 use crate::observe::{Event, Observer};
-use crate::optimize::cancel::checkpoint;
 use crate::optimize::p4::build::{build_p4, decision_of};
 use crate::optimize::p4::options::P4Options;
 use crate::optimize::p4::outcome::{P4Result, P4Step, StepOutcome};
