@@ -28,9 +28,28 @@ pub enum Error {
     /// The plan does not belong to the scenario it is evaluated against, or is malformed.
     #[error("{0}")]
     BadInput(String),
-    /// The scenario admits no feasible mission (or the planner proved it cannot find one).
+    /// The scenario admits no feasible mission, and the message is the
+    /// proof: a claim about every possible plan (exit 3), made only by the
+    /// lower-bound machinery ([`crate::bound`]) or by an argument of the same
+    /// kind (a target's SNR threshold no slot count allows, C4 and C6).
     #[error("infeasible scenario: {0}")]
     Infeasible(String),
+    /// A step of a scheme's search found no feasible point (the heuristic's
+    /// beams fall short of a rate, P2 at a fixed trajectory is infeasible, no
+    /// zero-forcing allocation): NOT a proof about the scenario. The planner
+    /// turns it into [`Error::NoPlanFound`] unless the bound proves the
+    /// scenario infeasible.
+    #[error("{0}")]
+    NotFound(String),
+    /// The scheme found no feasible plan, and the scenario is not proven
+    /// infeasible (exit 1): `reason` is what its search ran into.
+    #[error("no feasible plan found by {scheme}: {reason} (the scenario is not proven infeasible; another scheme may plan it)")]
+    NoPlanFound {
+        /// The scheme that was run.
+        scheme: crate::scheme::Scheme,
+        /// The search's failure, as [`Error::NotFound`] stated it.
+        reason: String,
+    },
     /// A conic solve ended with a status other than Solved, or P2 ended
     /// without a usable answer; what failed is [`SolverFailure`]'s data.
     #[error("solver: {0}")]
@@ -51,7 +70,11 @@ impl Error {
         match self {
             Error::Io(_) | Error::Scenario(_) | Error::BadPlan { .. } | Error::BadInput(_) => 2,
             Error::Infeasible(_) => 3,
-            Error::Solver(_) | Error::Cancelled | Error::Internal(_) => 1,
+            Error::NotFound(_)
+            | Error::NoPlanFound { .. }
+            | Error::Solver(_)
+            | Error::Cancelled
+            | Error::Internal(_) => 1,
         }
     }
 }
@@ -203,7 +226,7 @@ impl std::fmt::Display for FormFailure {
             (true, false) => "P2 with the sensing slots' rate rows",
             (true, true) => "P2 with the sensing slots' rate rows and α = 1",
         };
-        let kind = if matches!(self.error, Error::Infeasible(_)) {
+        let kind = if matches!(self.error, Error::NotFound(_)) {
             "infeasible"
         } else {
             "failed"
@@ -300,6 +323,17 @@ mod tests {
         assert!(io.to_string().starts_with("x.toml: "), "{io}");
         assert_eq!(Error::BadInput("b".into()).exit_code(), 2);
         assert_eq!(Error::Infeasible("t1".into()).exit_code(), 3);
+        // A search that found nothing is not a proof: exit 1.
+        assert_eq!(Error::NotFound("u2 short".into()).exit_code(), 1);
+        let e = Error::NoPlanFound {
+            scheme: crate::scheme::Scheme::Proposed,
+            reason: "u2 short".into(),
+        };
+        assert_eq!(e.exit_code(), 1);
+        assert!(
+            e.to_string().starts_with("no feasible plan found by proposed: u2 short"),
+            "{e}"
+        );
         assert_eq!(Error::Cancelled.exit_code(), 1);
         assert_eq!(Error::Internal("i".into()).exit_code(), 1);
     }
@@ -350,13 +384,13 @@ mod tests {
                 FormFailure {
                     sensing_rates: true,
                     force_alpha: true,
-                    error: Error::Infeasible("x".into()),
+                    error: Error::NotFound("x".into()),
                 },
             ],
         };
         assert_eq!(
             forms.to_string(),
-            "P2 failed: solver: P2: sensing indicators not binary after 3 SCA round(s) (slot 4 target t1 α = 0.1951); the SCA start point's schedule αᵗ decides which slots the penalty drives to 1; then P2 with the sensing slots' rate rows and α = 1 infeasible: infeasible scenario: x"
+            "P2 failed: solver: P2: sensing indicators not binary after 3 SCA round(s) (slot 4 target t1 α = 0.1951); the SCA start point's schedule αᵗ decides which slots the penalty drives to 1; then P2 with the sensing slots' rate rows and α = 1 infeasible: x"
         );
         let nc = SolverFailure::NoConvergence {
             iterations: 60,

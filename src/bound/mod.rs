@@ -23,6 +23,7 @@
 mod hull;
 mod ramps;
 pub mod rates;
+mod reach;
 mod relax;
 pub mod sensing;
 pub mod tour;
@@ -118,6 +119,7 @@ pub fn lower_bound(sc: &Scenario) -> LowerBound {
     if n_hover > n {
         infeasible.push(format!("the targets need {n_hover} sensing slots, N = {n}"));
     }
+    infeasible.extend(reach::unreachable_targets(sc, &rel, &hover_slots));
     let n_hover_c = n_hover.min(n);
     let flying = n - n_hover_c;
     // A hover slot flies at ≤ ε_v: P ≥ (blade + parasite)(0) + induced(ε_v).
@@ -141,6 +143,7 @@ pub fn lower_bound(sc: &Scenario) -> LowerBound {
     let flying_w = jensen.max(ramp_total);
 
     // (e) the users' rates.
+    infeasible.extend(rates::unreachable_rates(sc, &rel));
     let mut rate_tx = rates::rate_transmit_total(sc, &rel);
     if rate_tx > nf * rel.p_max {
         infeasible.push("the users' rates need more than P_max in every slot (C1, C2)".into());

@@ -77,32 +77,69 @@ fn dist_to_lens(p: [f64; 2], c1: [f64; 2], r1: f64, c2: [f64; 2], r2: f64) -> f6
         .min(if cands.is_empty() { 0.0 } else { f64::INFINITY })
 }
 
-/// (e) Σ_k of the least total transmit power that meets user k's average rate
-/// (C2): SINR_k ≤ ‖h_k‖²‖w_k‖²/σ_k² (interference only lowers it, Cauchy–Schwarz),
-/// ‖h_k(q)‖² = β₀²M/(‖q − d_k‖² + H²) largest at the reachable position of
-/// slot n nearest to d_k, then water-filling over the slots.
-pub(crate) fn rate_transmit_total(sc: &Scenario, rel: &Relaxed) -> f64 {
+/// The best SNR per unit transmit power user `u` can have in each slot,
+/// ‖h_k(q)‖²/σ_k² = β₀²M/((‖q − d_k‖² + H²)σ_k²), with q the reachable position
+/// of slot n nearest to d_k (C8, C10).
+fn user_gains(sc: &Scenario, rel: &Relaxed, u: &crate::scenario::User) -> Vec<f64> {
     let n = sc.n_slots();
     let dt = sc.dt();
     let h2 = sc.altitude() * sc.altitude();
     let gain0 = sc.beta0() * sc.beta0() * sc.m() as f64 / sc.user_noise_w();
     let slack = rel.eps_dist;
+    (1..=n)
+        .map(|slot| {
+            // q[slot − 1] is within (slot − 1)·v_max·δt of the start and
+            // (N − slot + 1)·v_max·δt of the end (C8, C10).
+            let r1 = (slot - 1) as f64 * rel.v_max * dt + slack;
+            let r2 = (n - slot + 1) as f64 * rel.v_max * dt + slack;
+            let d = dist_to_lens(u.position, sc.mission.start, r1, sc.mission.end, r2);
+            gain0 / (d * d + h2)
+        })
+        .collect()
+}
+
+/// (e) Σ_k of the least transmit power over the mission that user k's rate
+/// needs (C2): SINR_k ≤ ‖h_k‖²‖w_k‖²/σ_k² (interference only lowers it,
+/// Cauchy–Schwarz), the gains of [`user_gains`], then water-filling over the
+/// slots.
+pub(crate) fn rate_transmit_total(sc: &Scenario, rel: &Relaxed) -> f64 {
+    let n = sc.n_slots();
     sc.users
         .iter()
-        .map(|u| {
-            let gains: Vec<f64> = (1..=n)
-                .map(|slot| {
-                    // q[slot − 1] is within (slot − 1)·v_max·δt of the start and
-                    // (N − slot + 1)·v_max·δt of the end (C8, C10).
-                    let r1 = (slot - 1) as f64 * rel.v_max * dt + slack;
-                    let r2 = (n - slot + 1) as f64 * rel.v_max * dt + slack;
-                    let d = dist_to_lens(u.position, sc.mission.start, r1, sc.mission.end, r2);
-                    gain0 / (d * d + h2)
-                })
-                .collect();
-            water_filling_power(&gains, n as f64 * down(u.min_rate_bps_hz))
-        })
+        .map(|u| water_filling_power(&user_gains(sc, rel, u), n as f64 * down(u.min_rate_bps_hz)))
         .sum()
+}
+
+/// The most average rate user `u` can have in any plan (C1, C2): all of
+/// P_max on it alone in every slot, no interference, the UAV as near as the
+/// speed limit allows: (1/N) Σ_n log2(1 + g_n·P_max).
+pub fn max_average_rate(sc: &Scenario, u: &crate::scenario::User) -> f64 {
+    let rel = super::relax::relaxed(sc);
+    max_average_rate_with(sc, &rel, u)
+}
+
+fn max_average_rate_with(sc: &Scenario, rel: &Relaxed, u: &crate::scenario::User) -> f64 {
+    let gains = user_gains(sc, rel, u);
+    gains.iter().map(|g| (g * rel.p_max).ln_1p()).sum::<f64>() / std::f64::consts::LN_2 / gains.len().max(1) as f64
+}
+
+/// One sentence per user whose rate no plan reaches ([`max_average_rate`]
+/// below R_min^k, C2).
+pub(crate) fn unreachable_rates(sc: &Scenario, rel: &Relaxed) -> Vec<String> {
+    sc.users
+        .iter()
+        .filter_map(|u| {
+            let best = max_average_rate_with(sc, rel, u);
+            (best < down(u.min_rate_bps_hz)).then(|| {
+                format!(
+                    "user {} asks {} bps/Hz on average, but even all of P_max = {} W on it alone in every slot,                      without interference and with the UAV as near to it as v_max allows, gives at most {best:.3} bps/Hz (C1, C2)",
+                    u.name,
+                    u.min_rate_bps_hz,
+                    sc.p_max_w()
+                )
+            })
+        })
+        .collect()
 }
 
 #[cfg(test)]
@@ -122,5 +159,34 @@ mod tests {
         // (7.5, 30): nearest are the circle crossings (7.5, ±√(100 − 56.25)) = (7.5, 6.614): 23.386.
         let d = dist_to_lens([7.5, 30.0], [0.0, 0.0], 10.0, [15.0, 0.0], 10.0);
         assert!((d - (30.0 - 43.75f64.sqrt())).abs() < 1e-9, "{d}");
+    }
+
+    fn fig3() -> Scenario {
+        Scenario::from_path(std::path::Path::new(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/missions/paper-fig3.toml"
+        )))
+        .expect("paper-fig3 parses")
+    }
+
+    #[test]
+    fn max_average_rate_is_the_overhead_rate_when_the_user_is_always_reachable() {
+        // u1 (150, 220) is 30 m off the start's line; in 55 s at 15 m/s every slot
+        // can be above it except the first one or two. Above it: ‖h‖²/σ² =
+        // β₀²M/(H²σ²) = 1e-6·6/(1600·1e-14) = 3.75e5 per W, at P_max = 10 W:
+        // log2(1 + 3.75e6) = 21.84 bps/Hz; the average is a little lower.
+        let sc = fig3();
+        let r = max_average_rate(&sc, &sc.users[0]);
+        assert!(r < 21.84 && r > 21.0, "{r}");
+        let rel = crate::bound::relax::relaxed(&sc);
+        assert!(unreachable_rates(&sc, &rel).is_empty());
+        // 40 bps/Hz is beyond it for both users.
+        let mut sc = fig3();
+        for u in &mut sc.users {
+            u.min_rate_bps_hz = 40.0;
+        }
+        let why = unreachable_rates(&sc, &rel);
+        assert_eq!(why.len(), 2, "{why:?}");
+        assert!(why[0].starts_with("user u1 asks 40 bps/Hz"), "{}", why[0]);
     }
 }

@@ -367,7 +367,7 @@ pub fn heuristic_trajectory_with(sc: &Scenario, via: Via, choice: &Choice) -> Re
     let hover = hover_counts(sc, choice)?;
     let hover_total: usize = hover.iter().map(|h| h.0).sum();
     if hover_total > legs.n_total {
-        return Err(Error::Infeasible(format!(
+        return Err(Error::NotFound(format!(
             "the targets need {hover_total} hover slots in all, the mission has only N = {}",
             legs.n_total
         )));
@@ -392,7 +392,7 @@ fn hover_counts(sc: &Scenario, choice: &Choice) -> Result<Vec<(usize, f64)>> {
         *h = hover_slots(sc, e)?;
         h.0 += choice.extra_hover.get(e).copied().unwrap_or(0);
         if h.0 as i64 > sc.targets[e].max_sensing_slots {
-            return Err(Error::Infeasible(format!(
+            return Err(Error::NotFound(format!(
                 "target {}: {} hover slots exceed max_sensing_slots = {} (C6)",
                 sc.targets[e].name, h.0, sc.targets[e].max_sensing_slots
             )));
@@ -508,7 +508,7 @@ impl<'a> Legs<'a> {
                 used += hover[e].0;
                 if used > n_total {
                     let t = &sc.targets[e];
-                    return Error::Infeasible(format!(
+                    return Error::NotFound(format!(
                         "target {} at {:?} is out of reach within T = {} s: flying at v_max = {} m/s \
                          (a_max = {} m/s²) along the shortest path and hovering {} slot(s) for sensing \
                          needs {} slots up to it",
@@ -517,7 +517,7 @@ impl<'a> Legs<'a> {
                 }
             }
         }
-        Error::Infeasible(format!(
+        Error::NotFound(format!(
             "the end point {:?} is out of reach within T = {} s: the shortest path through the targets at v_max = {} m/s \
              with {} hover slots needs {} slots, N = {n_total}",
             sc.mission.end,
@@ -559,7 +559,7 @@ impl<'a> Legs<'a> {
         let mut spare = budget - m.iter().sum::<usize>();
         let movable: Vec<usize> = (0..self.legs.len()).filter(|&i| lens[i] > 1e-9).collect();
         if movable.is_empty() && spare > 0 {
-            return Err(Error::Infeasible(
+            return Err(Error::NotFound(
                 "start, targets and end coincide and no leg can absorb the spare time; hovering longer than the sensing slots is not modelled".into(),
             ));
         }
@@ -863,7 +863,7 @@ impl<'a> MaxRatio<'a> {
         let Some(worst) = (0..sc.k()).min_by(|&x, &y| gap(x).total_cmp(&gap(y))) else {
             return Error::BadInput("the scenario has no user".into());
         };
-        Error::Infeasible(format!(
+        Error::NotFound(format!(
             "user {}: maximum-ratio beams within P_max = {} W reach only {:.3} of {} bps/Hz on the heuristic trajectory",
             sc.users[worst].name,
             sc.p_max_w(),

@@ -100,7 +100,7 @@ pub fn zf_beams(
 ) -> Result<(Vec<Vec<CVec>>, Vec<Option<CVec>>)> {
     let (m, k) = (sc.m(), sc.k());
     if m < k {
-        return Err(Error::Infeasible(format!(
+        return Err(Error::NotFound(format!(
             "baseline 2 needs zero-forcing with M = {m} antennas for K = {k} users (M ≥ K)"
         )));
     }
@@ -131,7 +131,7 @@ pub fn zf_beams(
         dirs.push(f);
     }
     if dirs.iter().all(|f| f.is_none()) {
-        return Err(Error::Infeasible(
+        return Err(Error::NotFound(
             "baseline 2: the users' channels are parallel in every slot; zero-forcing is impossible".into(),
         ));
     }
@@ -142,7 +142,7 @@ pub fn zf_beams(
             .map(|f| f.as_ref().map_or(f64::INFINITY, |f| f[kk].norm_squared()))
             .collect();
         let p = water_fill(&cost, &noise[kk], u.min_rate_bps_hz * (1.0 + RATE_MARGIN)).ok_or_else(
-            || Error::Infeasible(format!("user {}: no zero-forcing power allocation", u.name)),
+            || Error::NotFound(format!("user {}: no zero-forcing power allocation", u.name)),
         )?;
         for (i, pi) in p.iter().enumerate() {
             if let Some(f) = &dirs[i] {

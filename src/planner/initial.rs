@@ -6,7 +6,7 @@
 use nalgebra::Vector2;
 
 use crate::decision::{finish_plan, Decision};
-use crate::error::Result;
+use crate::error::{Error, Result};
 use crate::model::power::min_power_speed;
 use crate::observe::{Event, InitialCandidate, InitialKind, Observer};
 use crate::optimize::arcs::lengthen;
@@ -14,7 +14,6 @@ use crate::optimize::geometry::{is_left_of, vec2};
 use crate::optimize::heuristic::{
     decision_of_trajectory, heuristic_decision, heuristic_trajectory, Trajectory, Via,
 };
-use crate::planner::common::finish_checked;
 use crate::scenario::Scenario;
 use crate::scheme::Scheme;
 
@@ -70,35 +69,59 @@ pub fn nearest_user_side(sc: &Scenario) -> impl Fn([f64; 2], [f64; 2]) -> bool +
 }
 
 /// Algorithm 1's initial points, best first (see the module docs); reports
-/// them as [`Event::InitialCandidates`].
+/// them as [`Event::InitialCandidates`]. Each candidate whose construction
+/// fails or whose plan the evaluator rejects is left out; when none is left
+/// the error says what each one ran into ([`Error::NotFound`]: a search
+/// result, not a proof about the scenario).
 pub fn initial_candidates(sc: &Scenario, observer: &dyn Observer) -> Result<Vec<InitialPoint>> {
-    let straight = heuristic_decision(sc, Via::Targets)?;
-    let (ps, _) = finish_checked(sc, "initial", &straight)?;
     let (v_star, _) = min_power_speed(&sc.uav.rotor, sc.uav.v_max_mps);
-    let feasible = |d: Decision| -> Option<(Decision, f64)> {
-        let (p, ev) = finish_plan(sc, "initial", &d).ok()?;
-        ev.feasible().then_some((d, p.average_power_w))
+    let mut out = Vec::new();
+    let mut failures = Vec::new();
+    let mut consider = |kind: InitialKind, d: Result<Decision>| match d.and_then(|d| {
+        let (p, ev) = finish_plan(sc, "initial", &d)?;
+        if ev.feasible() {
+            Ok((d, p.average_power_w))
+        } else {
+            Err(Error::NotFound(format!(
+                "its plan is infeasible: {}",
+                p.violations.join("; ")
+            )))
+        }
+    }) {
+        Ok((d, w)) => out.push((d, w, kind)),
+        Err(Error::Cancelled) => failures.push((kind, Error::Cancelled)),
+        Err(e) => failures.push((kind, e)),
     };
-    let mut out = vec![(
-        straight,
-        ps.average_power_w,
-        InitialKind::StraightViaTargets,
-    )];
+    consider(InitialKind::StraightViaTargets, heuristic_decision(sc, Via::Targets));
     // Legs lengthened into arcs near the power-minimising speed.
-    if let Some((d, w)) = arc_decision(sc, Via::Targets, v_star)
-        .ok()
-        .and_then(feasible)
-    {
-        out.push((d, w, InitialKind::Arcs { speed_mps: v_star }));
-    }
+    consider(
+        InitialKind::Arcs { speed_mps: v_star },
+        arc_decision(sc, Via::Targets, v_star),
+    );
     // The polyline through the users as well (baseline 1's path): with
     // many targets the shortest path through the targets can leave legs
-    // of very different speeds, and the longer path can cost less.
-    if let Some((d, w)) = heuristic_decision(sc, Via::UsersAndTargets)
-        .ok()
-        .and_then(feasible)
-    {
-        out.push((d, w, InitialKind::StraightViaUsersAndTargets));
+    // of very different speeds, and the longer path can cost less; and its
+    // maximum-ratio beams reach users far off the targets' path.
+    consider(
+        InitialKind::StraightViaUsersAndTargets,
+        heuristic_decision(sc, Via::UsersAndTargets),
+    );
+    if out.is_empty() {
+        // A proof among the failures (the heuristic's C4/C6 argument) stays one.
+        if let Some(i) = failures
+            .iter()
+            .position(|(_, e)| matches!(e, Error::Infeasible(_) | Error::Cancelled))
+        {
+            return Err(failures.swap_remove(i).1);
+        }
+        let tried: Vec<String> = failures
+            .iter()
+            .map(|(kind, e)| format!("{kind}: {e}"))
+            .collect();
+        return Err(Error::NotFound(format!(
+            "no initial point of Algorithm 1 is feasible (tried {})",
+            tried.join("; ")
+        )));
     }
     out.sort_by(|a, b| a.1.total_cmp(&b.1));
     let candidates: Vec<InitialCandidate> = out

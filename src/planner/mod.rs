@@ -21,7 +21,7 @@ pub mod proposed;
 #[cfg(test)]
 mod tests;
 
-use crate::error::Result;
+use crate::error::{Error, Result};
 use crate::observe::checkpoint;
 use crate::observe::{Event, Observer, Phase};
 use crate::plan::Plan;
@@ -32,8 +32,17 @@ use crate::scheme::Scheme;
 /// Plans `scheme` on the scenario, reporting to `observer` (and stopping
 /// when it asks: the result is then the cancelled solve's error). A
 /// feasible plan ends with [`Event::Finished`].
+///
+/// Infeasibility is a claim about every plan (`shared/spec/cli.md`, exit 3):
+/// it is made only with the lower bound's proof ([`crate::bound`]), checked
+/// first (cheap next to any scheme). A scheme whose search finds nothing
+/// ([`Error::NotFound`]) on a scenario the bound does not prove infeasible
+/// ends with [`Error::NoPlanFound`] (exit 1).
 pub fn plan(sc: &Scenario, scheme: Scheme, observer: &dyn Observer) -> Result<Plan> {
     checkpoint(observer)?;
+    if let Some(proof) = infeasibility_proof(sc) {
+        return Err(Error::Infeasible(proof));
+    }
     observer.observe(&Event::PhaseStarted {
         scheme,
         phase: Phase::InitialPoint,
@@ -53,6 +62,16 @@ pub fn plan(sc: &Scenario, scheme: Scheme, observer: &dyn Observer) -> Result<Pl
             });
             Ok(plan)
         }
-        Err(e) => Err(unless_cancelled(observer, e)?),
+        Err(e) => Err(match unless_cancelled(observer, e)? {
+            Error::NotFound(reason) => Error::NoPlanFound { scheme, reason },
+            other => other,
+        }),
     }
+}
+
+/// The lower bound's proof that no plan of `sc` is feasible, if it has one
+/// (a target out of reach or needing more than N_s^max sensing slots, a rate
+/// no slot schedule reaches, a path too long for the slots, …).
+pub fn infeasibility_proof(sc: &Scenario) -> Option<String> {
+    crate::bound::lower_bound(sc).infeasible
 }

@@ -113,6 +113,7 @@ impl Sweep {
 fn short_reason(e: &Error) -> String {
     match e {
         Error::Infeasible(_) => "infeasible".into(),
+        Error::NotFound(_) | Error::NoPlanFound { .. } => "no plan found".into(),
         Error::Solver(_) => "solver failed".into(),
         other => {
             let s = other.to_string();

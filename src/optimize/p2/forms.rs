@@ -45,9 +45,9 @@ pub fn solve_p2(
         // conservative forms only if nothing was infeasible.
         let any_infeasible = failures
             .iter()
-            .any(|f| matches!(f.error, Error::Infeasible(_)));
+            .any(|f| matches!(f.error, Error::NotFound(_)));
         let last_not_infeasible =
-            last_err.is_some_and(|i| !matches!(failures[i].error, Error::Infeasible(_)));
+            last_err.is_some_and(|i| !matches!(failures[i].error, Error::NotFound(_)));
         if v.sensing_rates && !any_infeasible && last_not_infeasible {
             continue;
         }
@@ -58,7 +58,7 @@ pub fn solve_p2(
             }
             Err(Error::Cancelled) => return Err(Error::Cancelled),
             Err(e) => {
-                if v.sensing_rates && matches!(e, Error::Infeasible(_)) {
+                if v.sensing_rates && matches!(e, Error::NotFound(_)) {
                     infeasible_exact.get_or_insert(failures.len());
                 } else {
                     last_err = Some(failures.len());

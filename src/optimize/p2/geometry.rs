@@ -110,7 +110,7 @@ pub fn check_rates_reachable(sc: &Scenario, geo: &Geometry) -> Result<()> {
             .sum::<f64>()
             / n;
         if best < u.min_rate_bps_hz {
-            return Err(Error::Infeasible(format!(
+            return Err(Error::NotFound(format!(
                 "user {}: needs an average {} bps/Hz, but even all of P_max = {} W on it alone in every slot gives only {:.4} bps/Hz on this trajectory",
                 u.name,
                 u.min_rate_bps_hz,

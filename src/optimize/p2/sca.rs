@@ -116,7 +116,7 @@ fn run_rounds(inst: &Instance, st: &mut State, observer: &dyn Observer) -> Resul
         let sol = match solve_round(inst, st, round, observer) {
             Ok(sol) => sol,
             Err(Error::Solver(f)) if f.is_primal_infeasible() => {
-                return Err(Error::Infeasible(format!(
+                return Err(Error::NotFound(format!(
                     "P2 has no feasible beamformers on this trajectory ({f}): the rate and sensing requirements cannot be met together within P_max"
                 )))
             }

@@ -426,7 +426,7 @@ fn iterate(
             // so the next pricing offers more rate (the prices fall back to
             // their true values once the slack is unused).
             if converged && escalations >= MAX_ESCALATIONS {
-                return Err(Error::Infeasible(format!(
+                return Err(Error::NotFound(format!(
                     "P2 (slot decomposition): the average rates cannot be met on this trajectory (rate shortfall {:?} nats over the mission at the largest price tried)",
                     master.slack
                 )));

@@ -248,16 +248,16 @@ fn unreachable_rate_is_infeasible_naming_the_user() {
     // u2 asks for 40 bps/Hz. Even all of P_max = 10 W on u2 alone, 30 m
     // from the hover point (d = 50 m, ‖h‖² = 6e-6/2500 = 2.4e-9), gives
     // log2(1 + 10·2.4e-9/1e-14) = log2(2.4e6 + 1) = 21.19 bps/Hz < 40:
-    // Error::Infeasible naming u2 (and not u1, whose 1 bps/Hz is reachable).
+    // Error::NotFound (this trajectory, not a proof) naming u2 (and not u1, whose 1 bps/Hz is reachable).
     let sc = scenario(&[([-30.0, 0.0], 1.0), ([30.0, 0.0], 40.0)], false, 3);
     let d = hover_decision(&sc, [0.0, 0.0], 3);
     match solve_p2(&sc, &d, &P2Options::default(), &Silent) {
-        Err(Error::Infeasible(msg)) => {
+        Err(Error::NotFound(msg)) => {
             assert!(msg.contains("user u2"), "{msg}");
             assert!(!msg.contains("u1"), "{msg}");
             assert!(msg.contains("21.19"), "{msg}");
         }
-        other => panic!("expected Error::Infeasible, got {other:?}"),
+        other => panic!("expected Error::NotFound, got {other:?}"),
     }
 }
 
