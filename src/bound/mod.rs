@@ -116,10 +116,12 @@ pub fn lower_bound(sc: &Scenario) -> LowerBound {
     let mut infeasible = sensing.infeasible;
     let hover_slots = sensing.hover_slots;
     let n_hover: usize = hover_slots.iter().sum();
-    if n_hover > n {
+    if infeasible.is_empty() && n_hover > n {
         infeasible.push(format!("the targets need {n_hover} sensing slots, N = {n}"));
     }
-    infeasible.extend(reach::unreachable_targets(sc, &rel, &hover_slots));
+    if infeasible.is_empty() {
+        infeasible.extend(reach::unreachable_targets(sc, &rel, &hover_slots));
+    }
     let n_hover_c = n_hover.min(n);
     let flying = n - n_hover_c;
     // A hover slot flies at ≤ ε_v: P ≥ (blade + parasite)(0) + induced(ε_v).
@@ -137,9 +139,15 @@ pub fn lower_bound(sc: &Scenario) -> LowerBound {
     let path = (path - rel.eps_dist).max(0.0);
 
     // (c) Jensen, (d) the legs between rest points with their ramps.
-    let jensen = hull::jensen_bound(rotor, &rel, path, flying, dt, &mut infeasible);
+    // The path's reasons follow from the ones above when there are any
+    // (no slot left to fly once the sensing slots fill N): stated only alone.
+    let mut path_reasons = Vec::new();
+    let jensen = hull::jensen_bound(rotor, &rel, path, flying, dt, &mut path_reasons);
     let legs = ramps::rest_legs(sc, &rel, &discs);
-    let ramp_total = ramps::ramp_bound(rotor, &rel, &legs, (path, flying, dt), &mut infeasible);
+    let ramp_total = ramps::ramp_bound(rotor, &rel, &legs, (path, flying, dt), &mut path_reasons);
+    if infeasible.is_empty() {
+        infeasible.extend(path_reasons);
+    }
     let flying_w = jensen.max(ramp_total);
 
     // (e) the users' rates.

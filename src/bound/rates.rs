@@ -120,7 +120,9 @@ pub fn max_average_rate(sc: &Scenario, u: &crate::scenario::User) -> f64 {
 
 fn max_average_rate_with(sc: &Scenario, rel: &Relaxed, u: &crate::scenario::User) -> f64 {
     let gains = user_gains(sc, rel, u);
-    gains.iter().map(|g| (g * rel.p_max).ln_1p()).sum::<f64>() / std::f64::consts::LN_2 / gains.len().max(1) as f64
+    gains.iter().map(|g| (g * rel.p_max).ln_1p()).sum::<f64>()
+        / std::f64::consts::LN_2
+        / gains.len().max(1) as f64
 }
 
 /// One sentence per user whose rate no plan reaches ([`max_average_rate`]
@@ -171,13 +173,16 @@ mod tests {
 
     #[test]
     fn max_average_rate_is_the_overhead_rate_when_the_user_is_always_reachable() {
-        // u1 (150, 220) is 30 m off the start's line; in 55 s at 15 m/s every slot
-        // can be above it except the first one or two. Above it: ‖h‖²/σ² =
-        // β₀²M/(H²σ²) = 1e-6·6/(1600·1e-14) = 3.75e5 per W, at P_max = 10 W:
-        // log2(1 + 3.75e6) = 21.84 bps/Hz; the average is a little lower.
+        // Above u1: ‖h‖²/σ² = β₀²M/(H²σ²) = 1e-6·6/(1600·1e-14) = 3.75e5 per W,
+        // at P_max = 10 W: log2(1 + 3.75e6) = 21.84 bps/Hz, the most of any slot.
+        // u1 (150, 220) is 104.4 m from the start and 301.5 m from the end, so
+        // at 15 m/s the UAV can be above it only in slots 9..=34; slot 1 (at the
+        // start, d² = 104.4² + 40²) gives log2(1 + 3.75e6·1600/12500) = 18.87.
+        // The average lies between: 20.40 (computed).
         let sc = fig3();
         let r = max_average_rate(&sc, &sc.users[0]);
-        assert!(r < 21.84 && r > 21.0, "{r}");
+        assert!(r < 21.84 && r > 18.87, "{r}");
+        assert!((r - 20.3996).abs() < 1e-3, "{r}");
         let rel = crate::bound::relax::relaxed(&sc);
         assert!(unreachable_rates(&sc, &rel).is_empty());
         // 40 bps/Hz is beyond it for both users.

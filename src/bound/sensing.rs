@@ -65,8 +65,12 @@ pub(crate) fn sensing_part(sc: &Scenario, rel: &Relaxed) -> SensingPart {
         let ne = slots_needed(th, per_slot);
         if ne as i64 > t.max_sensing_slots {
             infeasible.push(format!(
-                "target {} needs {ne} sensing slots at the best per-slot SNR, max_sensing_slots = {} (C4, C6)",
-                t.name, t.max_sensing_slots
+                "target {}: its SNR threshold {} dB needs {ne} sensing slots even at the best per-slot SNR \
+                 {:.2} dB that C3 and P_max allow (hovering straight above it), but max_sensing_slots = {} (C4, C6)",
+                t.name,
+                t.snr_min_db,
+                10.0 * per_slot.log10(),
+                t.max_sensing_slots
             ));
         }
         // Tr R ≥ ‖R‖_F ≥ ‖R_d‖_F − ‖R − R_d‖_F = P_d − dev (C3), and

@@ -25,6 +25,11 @@ const REL_TOL: f64 = 1e-4;
 /// The bundled scenarios that are not pinned here, and why (module doc).
 const NOT_PINNED: [&str; 1] = ["scale-n300"];
 
+/// Scenario and scheme pairs where the scheme's own search finds no plan
+/// although the scenario is feasible (another scheme plans it): exit 1 with
+/// "no feasible plan found by SCHEME", never exit 3 (no proof exists).
+const NO_PLAN: &[(&str, &str)] = &[("far-user", "heuristic")];
+
 /// Plans `scenario` with `scheme` and checks its average power against
 /// `pinned_w`.
 fn check(scenario: &str, scheme: &str, pinned_w: f64) {
@@ -129,6 +134,15 @@ pinned! {
         heuristic 131.904315,
         best 131.904320,
     }
+    // Added with the proof rule (issue 15): the heuristic finds no plan
+    // (its maximum-ratio beams reach 0.76 of u2's 1.5 bps/Hz; exit 1, see
+    // scenario_errors::a_far_user_is_no_proof_of_infeasibility), so it has no row.
+    far_user "far-user" {
+        proposed 128.277668,
+        baseline1 131.272731,
+        baseline2 139.229272,
+        best 128.277668,
+    }
     two_users_four_targets "two-users-four-targets" {
         proposed 130.198190,
         baseline1 130.942654,
@@ -154,6 +168,43 @@ fn every_bundled_scenario_is_pinned() {
     );
     let every: Vec<&str> = Scheme::ALL.iter().map(|s| s.name()).collect();
     for (scenario, schemes) in PINNED {
-        assert_eq!(*schemes, every, "{scenario}: every scheme is pinned");
+        let expected: Vec<&str> = every
+            .iter()
+            .copied()
+            .filter(|s| !NO_PLAN.contains(&(scenario, s)))
+            .collect();
+        assert_eq!(
+            *schemes, expected,
+            "{scenario}: every scheme is pinned or listed in NO_PLAN"
+        );
+    }
+}
+
+#[test]
+fn a_scheme_that_finds_no_plan_exits_1_without_claiming_infeasibility() {
+    for (scenario, scheme) in NO_PLAN {
+        let dir = temp_dir();
+        let out = dir.path().join("out");
+        let r = run([
+            "plan".as_ref(),
+            mission_path(scenario).as_os_str(),
+            "--out".as_ref(),
+            out.as_os_str(),
+            "--scheme".as_ref(),
+            scheme.as_ref(),
+        ]);
+        assert_eq!(
+            r.code, 1,
+            "{scenario} --scheme {scheme}: stderr:\n{}",
+            r.stderr
+        );
+        assert!(
+            r.stderr
+                .contains(&format!("error: no feasible plan found by {scheme}: ")),
+            "{}",
+            r.stderr
+        );
+        assert!(!r.stderr.contains("infeasible scenario"), "{}", r.stderr);
+        assert!(!out.join("plan.json").exists(), "no plan is written");
     }
 }
