@@ -135,7 +135,9 @@ pub struct ExportArgs {
     /// Autopilot flavour: ArduPilot puts home at item 0, PX4 has none.
     #[arg(long, value_enum)]
     pub autopilot: Autopilot,
-    /// Output file (written atomically).
+    /// Output file: `-` is standard output; a device or FIFO is written in
+    /// place; a symbolic link's target is replaced; else written atomically
+    /// (temporary file + rename).
     #[arg(short = 'o', long = "out")]
     pub out: PathBuf,
     /// What the vehicle does after the last waypoint.
@@ -205,7 +207,9 @@ pub struct UploadArgs {
 /// `download --connect URL -o FILE`.
 #[derive(Debug, Clone, Args)]
 pub struct DownloadArgs {
-    /// Output file (written atomically).
+    /// Output file: `-` is standard output; a device or FIFO is written in
+    /// place; a symbolic link's target is replaced; else written atomically
+    /// (temporary file + rename).
     #[arg(short = 'o', long = "out")]
     pub out: PathBuf,
     /// Mission flavour (default: the vehicle's heartbeat).

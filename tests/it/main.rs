@@ -21,5 +21,6 @@ mod evaluate_violations;
 mod link_sitl;
 mod mission_export;
 mod pinned;
+mod robustness;
 mod scenario_errors;
 mod scenario_fuzz;

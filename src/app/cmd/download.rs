@@ -34,7 +34,7 @@ pub fn run(a: &DownloadArgs, quiet: bool) -> Result<(), AppError> {
         text.push('\n');
         write_atomic(&a.out, text.as_bytes())?;
         if !quiet {
-            println!(
+            let line = format!(
                 "downloaded {} items from vehicle {}/{} in {:.2} s; wrote {}",
                 r.items.len(),
                 l.vehicle().system_id,
@@ -42,6 +42,7 @@ pub fn run(a: &DownloadArgs, quiet: bool) -> Result<(), AppError> {
                 r.elapsed.as_secs_f64(),
                 a.out.display()
             );
+            super::export::report(&a.out, &[line]);
         }
         Ok(())
     })?

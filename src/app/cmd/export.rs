@@ -17,16 +17,28 @@ pub fn run(a: &ExportArgs, quiet: bool) -> Result<(), AppError> {
     let m = load_mission(&a.plan, &opts)?;
     export(&m, a.format, &a.out)?;
     if !quiet {
-        println!(
+        let mut lines = vec![format!(
             "wrote {} ({} items, {} flavour, largest deviation of merged legs {:.3} m)",
             a.out.display(),
             m.item_count(),
             a.autopilot,
             m.max_merge_deviation_m
-        );
-        for n in &m.notes {
-            println!("note: {n}");
-        }
+        )];
+        lines.extend(m.notes.iter().map(|n| format!("note: {n}")));
+        report(&a.out, &lines);
     }
     Ok(())
+}
+
+/// The lines about a written file: on stdout, or on stderr when the file
+/// itself went to stdout (`-o -`), so they never mix with its contents.
+pub fn report(out: &std::path::Path, lines: &[String]) {
+    let to_stdout = out.as_os_str() != "-";
+    for l in lines {
+        if to_stdout {
+            println!("{l}");
+        } else {
+            eprintln!("{l}");
+        }
+    }
 }
