@@ -1,21 +1,39 @@
 //! The scenario (`missions/*.toml`, see `shared/spec/scenario-format.md`):
 //! everything the planner needs for one ISAC mission, parsed strictly
-//! (unknown keys are errors) and validated value by value.
+//! (unknown keys are errors, a position is exactly two numbers) and
+//! validated value by value against documented limits ([`limits`]).
+//!
+//! - [`limits`]: the range of every key, the file size cap;
+//! - `validate`: the checks, in file order (first offending key wins);
+//! - `pair`: the strict `[east, north]` reader;
+//! - `text`: line, column and dotted key of a TOML error.
+
+pub mod limits;
+mod pair;
+mod text;
+mod validate;
 
 use std::fmt;
 use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
+pub use limits::MAX_SCENARIO_BYTES;
+use pair::strict_pair;
+use text::{key_at, line_col};
+pub use validate::is_unprintable;
+
 /// Why a scenario file was rejected. Its message names the file, the key and,
 /// for TOML syntax errors, the line and column.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ScenarioError {
+    /// The scenario file.
     pub file: PathBuf,
     /// Dotted key path (`uav.v_max_mps`, `targets[1].rcs_m2`), when known.
     pub key: Option<String>,
     /// 1-based line and column of a syntax or type error.
     pub line_col: Option<(usize, usize)>,
+    /// What is wrong.
     pub message: String,
 }
 
@@ -38,6 +56,7 @@ impl std::error::Error for ScenarioError {}
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct MissionSection {
+    /// Free text, used in file names and reports (printable, see `limits::MAX_NAME_BYTES`).
     pub name: String,
     /// T, total flying time in s.
     pub duration_s: f64,
@@ -46,11 +65,15 @@ pub struct MissionSection {
     /// H, fixed flight altitude above home.
     pub altitude_m: f64,
     /// q_I
+    #[serde(deserialize_with = "strict_pair")]
     pub start: [f64; 2],
     /// q_F
+    #[serde(deserialize_with = "strict_pair")]
     pub end: [f64; 2],
+    /// v = 0 before the first slot (default true).
     #[serde(default = "yes")]
     pub start_at_rest: bool,
+    /// v = 0 after the last slot (default true).
     #[serde(default = "yes")]
     pub end_at_rest: bool,
 }
@@ -63,8 +86,11 @@ fn yes() -> bool {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Origin {
+    /// Latitude of the local frame's origin, WGS84 degrees.
     pub lat_deg: f64,
+    /// Longitude of the local frame's origin, WGS84 degrees.
     pub lon_deg: f64,
+    /// Home altitude above mean sea level, m (default 0).
     #[serde(default)]
     pub alt_amsl_m: f64,
 }
@@ -97,13 +123,18 @@ pub struct Rotor {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Uav {
+    /// v_max (C10), m/s.
     pub v_max_mps: f64,
+    /// a_max (C9), m/s².
     pub a_max_mps2: f64,
     /// M, antennas of the uniform linear array.
     pub antennas: i64,
+    /// d̂/λ (default 0.5).
     #[serde(default = "half")]
     pub antenna_spacing_wavelengths: f64,
+    /// P_max (C1), dBm.
     pub p_max_dbm: f64,
+    /// The propulsion model.
     pub rotor: Rotor,
 }
 
@@ -115,7 +146,9 @@ fn half() -> f64 {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ChannelSection {
+    /// β₀, the channel power gain at 1 m, dB.
     pub beta0_db: f64,
+    /// σ_k² at every user, dBm.
     pub noise_dbm: f64,
 }
 
@@ -123,7 +156,9 @@ pub struct ChannelSection {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SensingSection {
+    /// σ_e² at the UAV receiver, dBm.
     pub noise_dbm: f64,
+    /// P_d, the power of R_d, dBm.
     pub desired_power_dbm: f64,
     /// C3: ‖Σ_k W_k − R_d‖_F ≤ tolerance·‖R_d‖_F.
     pub beampattern_tolerance: f64,
@@ -133,7 +168,10 @@ pub struct SensingSection {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct User {
+    /// Free text, used in file names and reports (printable, see `limits::MAX_NAME_BYTES`).
     pub name: String,
+    /// Position (east, north), m.
+    #[serde(deserialize_with = "strict_pair")]
     pub position: [f64; 2],
     /// R_min^k in bps/Hz, average over the mission (C2).
     pub min_rate_bps_hz: f64,
@@ -143,7 +181,10 @@ pub struct User {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Target {
+    /// Free text, used in file names and reports (printable, see `limits::MAX_NAME_BYTES`).
     pub name: String,
+    /// Position (east, north), m.
+    #[serde(deserialize_with = "strict_pair")]
     pub position: [f64; 2],
     /// ϑ_e
     pub rcs_m2: f64,
@@ -159,8 +200,10 @@ pub struct Target {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SolverSection {
+    /// Outer alternating-optimisation rounds (default 30).
     #[serde(default = "default_iters")]
     pub max_iterations: i64,
+    /// Relative objective change to stop (default 1e-3).
     #[serde(default = "default_tol")]
     pub tolerance: f64,
 }
@@ -185,14 +228,22 @@ impl Default for SolverSection {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Scenario {
+    /// `[mission]`
     pub mission: MissionSection,
+    /// `[origin]`
     pub origin: Origin,
+    /// `[uav]`
     pub uav: Uav,
+    /// `[channel]`
     pub channel: ChannelSection,
+    /// `[sensing]`
     pub sensing: SensingSection,
+    /// `[[users]]`, K ≥ 1.
     pub users: Vec<User>,
+    /// `[[targets]]`, E ≥ 0.
     #[serde(default)]
     pub targets: Vec<Target>,
+    /// `[solver]`
     #[serde(default)]
     pub solver: SolverSection,
 }
@@ -214,13 +265,15 @@ pub fn lin_to_db(x: f64) -> f64 {
 
 impl Scenario {
     /// Reads, parses and validates a scenario file.
+    /// At most [`MAX_SCENARIO_BYTES`] are read.
     pub fn from_path(path: &Path) -> Result<Scenario, ScenarioError> {
-        let text = std::fs::read_to_string(path).map_err(|e| ScenarioError {
-            file: path.to_path_buf(),
-            key: None,
-            line_col: None,
-            message: format!("cannot read the file: {e}"),
-        })?;
+        let text = crate::util::read_to_string_capped(path, MAX_SCENARIO_BYTES, "a scenario")
+            .map_err(|e| ScenarioError {
+                file: path.to_path_buf(),
+                key: None,
+                line_col: None,
+                message: format!("cannot read the file: {}", e.source),
+            })?;
         Scenario::from_toml_str(&text, path)
     }
 
@@ -258,146 +311,6 @@ impl Scenario {
                 message,
             })?;
         Ok(scenario)
-    }
-
-    /// Checks every value; returns the offending key and why.
-    fn validate(&self) -> Result<(), (String, String)> {
-        let m = &self.mission;
-        positive("mission.duration_s", m.duration_s)?;
-        positive("mission.slot_s", m.slot_s)?;
-        positive("mission.altitude_m", m.altitude_m)?;
-        point("mission.start", m.start)?;
-        point("mission.end", m.end)?;
-        if m.name.trim().is_empty() {
-            return Err(("mission.name".into(), "must not be empty".into()));
-        }
-        let n = m.duration_s / m.slot_s;
-        if (n - n.round()).abs() > 1e-9 * n.max(1.0) || n.round() < 1.0 {
-            return Err((
-                "mission.slot_s".into(),
-                format!(
-                    "duration_s / slot_s = {} / {} = {n} must be a whole number of slots (N >= 1)",
-                    m.duration_s, m.slot_s
-                ),
-            ));
-        }
-        if n.round() > 100_000.0 {
-            return Err((
-                "mission.slot_s".into(),
-                format!("N = {n} slots is more than 100000"),
-            ));
-        }
-        let o = &self.origin;
-        if !(o.lat_deg.is_finite() && (-90.0..=90.0).contains(&o.lat_deg)) {
-            return Err((
-                "origin.lat_deg".into(),
-                format!("{} is not a latitude in [-90, 90]", o.lat_deg),
-            ));
-        }
-        if !(o.lon_deg.is_finite() && (-180.0..=180.0).contains(&o.lon_deg)) {
-            return Err((
-                "origin.lon_deg".into(),
-                format!("{} is not a longitude in [-180, 180]", o.lon_deg),
-            ));
-        }
-        finite("origin.alt_amsl_m", o.alt_amsl_m)?;
-        let u = &self.uav;
-        positive("uav.v_max_mps", u.v_max_mps)?;
-        positive("uav.a_max_mps2", u.a_max_mps2)?;
-        if u.antennas < 1 || u.antennas > 64 {
-            return Err((
-                "uav.antennas".into(),
-                format!("{} must be between 1 and 64", u.antennas),
-            ));
-        }
-        positive(
-            "uav.antenna_spacing_wavelengths",
-            u.antenna_spacing_wavelengths,
-        )?;
-        finite("uav.p_max_dbm", u.p_max_dbm)?;
-        let r = &u.rotor;
-        positive("uav.rotor.blade_profile_power_w", r.blade_profile_power_w)?;
-        positive("uav.rotor.induced_power_w", r.induced_power_w)?;
-        positive(
-            "uav.rotor.blade_angular_velocity_rps",
-            r.blade_angular_velocity_rps,
-        )?;
-        positive("uav.rotor.rotor_radius_m", r.rotor_radius_m)?;
-        positive(
-            "uav.rotor.mean_induced_velocity_mps",
-            r.mean_induced_velocity_mps,
-        )?;
-        non_negative("uav.rotor.fuselage_drag_ratio", r.fuselage_drag_ratio)?;
-        positive("uav.rotor.air_density_kgpm3", r.air_density_kgpm3)?;
-        positive("uav.rotor.rotor_solidity", r.rotor_solidity)?;
-        positive("uav.rotor.rotor_disc_area_m2", r.rotor_disc_area_m2)?;
-        finite("channel.beta0_db", self.channel.beta0_db)?;
-        finite("channel.noise_dbm", self.channel.noise_dbm)?;
-        let s = &self.sensing;
-        finite("sensing.noise_dbm", s.noise_dbm)?;
-        finite("sensing.desired_power_dbm", s.desired_power_dbm)?;
-        positive("sensing.beampattern_tolerance", s.beampattern_tolerance)?;
-        if s.desired_power_dbm > u.p_max_dbm {
-            return Err((
-                "sensing.desired_power_dbm".into(),
-                format!(
-                    "{} dBm exceeds uav.p_max_dbm = {} dBm: the desired beam R_d cannot be transmitted (C1)",
-                    s.desired_power_dbm, u.p_max_dbm
-                ),
-            ));
-        }
-        if self.users.is_empty() {
-            return Err((
-                "users".into(),
-                "at least one [[users]] entry is required (K >= 1)".into(),
-            ));
-        }
-        let mut names = std::collections::HashSet::new();
-        for (i, us) in self.users.iter().enumerate() {
-            let p = format!("users[{i}]");
-            if us.name.trim().is_empty() {
-                return Err((format!("{p}.name"), "must not be empty".into()));
-            }
-            if !names.insert(us.name.clone()) {
-                return Err((
-                    format!("{p}.name"),
-                    format!("duplicate name \"{}\"", us.name),
-                ));
-            }
-            point(&format!("{p}.position"), us.position)?;
-            non_negative(&format!("{p}.min_rate_bps_hz"), us.min_rate_bps_hz)?;
-        }
-        let mut tnames = std::collections::HashSet::new();
-        for (i, t) in self.targets.iter().enumerate() {
-            let p = format!("targets[{i}]");
-            if t.name.trim().is_empty() {
-                return Err((format!("{p}.name"), "must not be empty".into()));
-            }
-            if !tnames.insert(t.name.clone()) {
-                return Err((
-                    format!("{p}.name"),
-                    format!("duplicate name \"{}\"", t.name),
-                ));
-            }
-            point(&format!("{p}.position"), t.position)?;
-            positive(&format!("{p}.rcs_m2"), t.rcs_m2)?;
-            finite(&format!("{p}.snr_min_db"), t.snr_min_db)?;
-            if t.max_sensing_slots < 1 {
-                return Err((
-                    format!("{p}.max_sensing_slots"),
-                    format!("{} must be >= 1", t.max_sensing_slots),
-                ));
-            }
-            positive(&format!("{p}.hover_radius_m"), t.hover_radius_m)?;
-        }
-        if self.solver.max_iterations < 1 {
-            return Err((
-                "solver.max_iterations".into(),
-                format!("{} must be >= 1", self.solver.max_iterations),
-            ));
-        }
-        positive("solver.tolerance", self.solver.tolerance)?;
-        Ok(())
     }
 
     /// N = T / δt.
@@ -473,104 +386,6 @@ impl Scenario {
             t.snr_min_db = db;
         }
         sc
-    }
-}
-
-fn line_col(text: &str, offset: usize) -> (usize, usize) {
-    let offset = offset.min(text.len());
-    let before = &text[..offset];
-    let line = before.matches('\n').count() + 1;
-    let col = before
-        .rsplit('\n')
-        .next()
-        .map(|l| l.chars().count())
-        .unwrap_or(0)
-        + 1;
-    (line, col)
-}
-
-/// The dotted key (`uav.v_max_mps`, `targets[1].rcs_m2`) of the `key = value`
-/// line that holds byte `offset`, found from the text: toml's short message
-/// of a type error ("invalid type: string, expected f64") does not name it.
-/// `None` when that line is not a plain `key = value` line.
-fn key_at(text: &str, offset: usize) -> Option<String> {
-    let before = text.get(..offset.min(text.len()))?;
-    let line_start = before.rfind('\n').map_or(0, |i| i + 1);
-    let line = text[line_start..].split('\n').next().unwrap_or("");
-    let bare = |k: &str| {
-        !k.is_empty()
-            && k.chars()
-                .all(|c| c.is_ascii_alphanumeric() || "_-.".contains(c))
-    };
-    let key = line.split_once('=')?.0.trim();
-    if !bare(key) {
-        return None;
-    }
-    // The table of the line: the last header above it; `[[x]]` counts entries.
-    let mut table = String::new();
-    let mut entries = std::collections::HashMap::<String, usize>::new();
-    for l in text[..line_start].lines().map(str::trim) {
-        if let Some(name) = l
-            .strip_prefix("[[")
-            .and_then(|r| r.split_once("]]"))
-            .map(|(n, _)| n.trim())
-        {
-            if bare(name) {
-                let i = entries.entry(name.to_string()).or_insert(0);
-                table = format!("{name}[{i}]");
-                *i += 1;
-            }
-        } else if let Some(name) = l
-            .strip_prefix('[')
-            .and_then(|r| r.split_once(']'))
-            .map(|(n, _)| n.trim())
-        {
-            if bare(name) {
-                table = name.to_string();
-            }
-        }
-    }
-    if table.is_empty() {
-        Some(key.to_string())
-    } else {
-        Some(format!("{table}.{key}"))
-    }
-}
-
-fn finite(key: &str, v: f64) -> Result<(), (String, String)> {
-    if v.is_finite() {
-        Ok(())
-    } else {
-        Err((key.into(), format!("{v} is not a finite number")))
-    }
-}
-
-fn positive(key: &str, v: f64) -> Result<(), (String, String)> {
-    finite(key, v)?;
-    if v > 0.0 {
-        Ok(())
-    } else {
-        Err((key.into(), format!("{v} must be > 0")))
-    }
-}
-
-fn non_negative(key: &str, v: f64) -> Result<(), (String, String)> {
-    finite(key, v)?;
-    if v >= 0.0 {
-        Ok(())
-    } else {
-        Err((key.into(), format!("{v} must be >= 0")))
-    }
-}
-
-fn point(key: &str, p: [f64; 2]) -> Result<(), (String, String)> {
-    if p.iter().all(|x| x.is_finite() && x.abs() <= 1e6) {
-        Ok(())
-    } else {
-        Err((
-            key.into(),
-            format!("{p:?} is not a finite position within 1000 km of the origin"),
-        ))
     }
 }
 

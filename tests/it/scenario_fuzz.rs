@@ -323,10 +323,50 @@ fn changed_lines(text: &str) -> Vec<String> {
         .collect()
 }
 
+/// The documented limits (README, "Scenario limits"; issue 18): every
+/// accepted value is inside its range and every name is printable.
+fn check_limits(sc: &Scenario) -> Result<(), TestCaseError> {
+    use isac_planner::scenario::{is_unprintable, limits as lim};
+    let inside = |v: f64, l: lim::Limit| l.check(v).is_ok();
+    let m = &sc.mission;
+    prop_assert!(inside(m.duration_s, lim::DURATION_S) && inside(m.slot_s, lim::SLOT_S));
+    prop_assert!(inside(m.altitude_m, lim::ALTITUDE_M));
+    prop_assert!(inside(sc.origin.alt_amsl_m, lim::ALT_AMSL_M));
+    prop_assert!(
+        inside(sc.uav.v_max_mps, lim::V_MAX_MPS),
+        "{}",
+        sc.uav.v_max_mps
+    );
+    prop_assert!(inside(sc.uav.a_max_mps2, lim::A_MAX_MPS2));
+    prop_assert!(inside(sc.uav.p_max_dbm, lim::P_MAX_DBM));
+    prop_assert!(inside(sc.channel.noise_dbm, lim::NOISE_DBM));
+    prop_assert!(inside(sc.channel.beta0_db, lim::BETA0_DB));
+    prop_assert!(inside(sc.sensing.noise_dbm, lim::NOISE_DBM));
+    prop_assert!(inside(
+        sc.sensing.beampattern_tolerance,
+        lim::BEAMPATTERN_TOLERANCE
+    ));
+    let names = std::iter::once(&m.name)
+        .chain(sc.users.iter().map(|u| &u.name))
+        .chain(sc.targets.iter().map(|t| &t.name));
+    for n in names {
+        prop_assert!(!n.chars().any(is_unprintable), "{n:?}");
+    }
+    for t in &sc.targets {
+        prop_assert!(inside(t.rcs_m2, lim::RCS_M2) && inside(t.snr_min_db, lim::SNR_MIN_DB));
+        prop_assert!(inside(t.hover_radius_m, lim::HOVER_RADIUS_M));
+    }
+    for u in &sc.users {
+        prop_assert!(inside(u.min_rate_bps_hz, lim::MIN_RATE_BPS_HZ));
+    }
+    Ok(())
+}
+
 /// What validation promises about an accepted scenario.
 fn check_invariants(sc: &Scenario) -> Result<(), TestCaseError> {
     let m = &sc.mission;
     prop_assert!(!m.name.trim().is_empty());
+    check_limits(sc)?;
     for x in [m.duration_s, m.slot_s, m.altitude_m] {
         prop_assert!(x.is_finite() && x > 0.0, "mission value {x}");
     }
