@@ -19,8 +19,12 @@
 //!   distance, exact over the slot allocation);
 //! - (e) rates ([`rates`]): C2 with interference dropped and Jensen / water-filling over the
 //!   best channel gain each slot's reachable positions can give.
+//!
+//! [`quick_infeasibility`] ([`quick`]) tries the cheap proofs that no plan
+//! exists (E > N, Σ n_e > N, a path out of reach) before anything costly.
 
 mod hull;
+pub mod quick;
 mod ramps;
 pub mod rates;
 mod relax;
@@ -29,6 +33,7 @@ pub mod tour;
 
 use std::fmt;
 
+pub use quick::quick_infeasibility;
 pub use rates::water_filling_power;
 pub use relax::{HOVER_SPEED_SLACK, SLACK};
 pub use sensing::best_slot_snr;

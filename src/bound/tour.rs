@@ -207,7 +207,7 @@ fn held_karp(s: Disc, t: Disc, discs: &[Disc]) -> f64 {
 
 /// Prim's minimum spanning tree over start, discs, end (gap weights): a
 /// Hamiltonian path is a spanning tree, so no path is shorter.
-fn spanning_tree(s: Disc, t: Disc, discs: &[Disc]) -> f64 {
+pub(crate) fn spanning_tree(s: Disc, t: Disc, discs: &[Disc]) -> f64 {
     let nodes: Vec<Disc> = std::iter::once(s)
         .chain(discs.iter().copied())
         .chain(std::iter::once(t))

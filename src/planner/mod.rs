@@ -21,7 +21,7 @@ pub mod proposed;
 #[cfg(test)]
 mod tests;
 
-use crate::error::Result;
+use crate::error::{Error, Result};
 use crate::observe::{Event, Observer, Phase};
 use crate::optimize::cancel::checkpoint;
 use crate::plan::Plan;
@@ -32,8 +32,15 @@ use crate::scheme::Scheme;
 /// Plans `scheme` on the scenario, reporting to `observer` (and stopping
 /// when it asks: the result is then the cancelled solve's error). A
 /// feasible plan ends with [`Event::Finished`].
+///
+/// The cheap infeasibility proofs ([`crate::bound::quick_infeasibility`]:
+/// E > N, Σ n_e > N, a path out of reach) come first, before any scheme's
+/// search, so an obviously infeasible scenario ends at once.
 pub fn plan(sc: &Scenario, scheme: Scheme, observer: &dyn Observer) -> Result<Plan> {
     checkpoint(observer)?;
+    if let Some(proof) = crate::bound::quick_infeasibility(sc) {
+        return Err(Error::Infeasible(proof));
+    }
     observer.observe(&Event::PhaseStarted {
         scheme,
         phase: Phase::InitialPoint,

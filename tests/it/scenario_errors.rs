@@ -651,9 +651,14 @@ fn target_out_of_reach_is_infeasible_and_named() {
         r.stderr
     );
 
-    // The same defect is not a problem of the file: `check` accepts it.
+    // `check` runs the same cheap proof (issue 18): exit 3 with it.
     let r = check("far-target.toml", &text);
-    assert_eq!(r.code, 0, "{}", r.stderr);
+    assert_eq!(r.code, 3, "{}", r.stderr);
+    assert!(
+        r.stderr.contains("target t2") && r.stderr.contains("out of reach"),
+        "{}",
+        r.stderr
+    );
 }
 
 #[test]

@@ -1,14 +1,21 @@
 //! `isac-planner check SCENARIO`: validate a scenario and print a
-//! one-paragraph summary.
+//! one-paragraph summary. A scenario that a cheap proof shows infeasible
+//! ([`crate::bound::quick_infeasibility`]: E > N, Σ n_e > N, a path out of
+//! reach) exits 3 with the proof, as `plan` would.
 
 use crate::app::args::CheckArgs;
 use crate::app::error::AppError;
+use crate::error::Error;
 use crate::scenario::Scenario;
 
-/// Reads and validates the scenario; prints its summary on stdout.
+/// Reads and validates the scenario, tries the cheap infeasibility proofs;
+/// prints its summary on stdout.
 pub fn run(a: &CheckArgs) -> Result<(), AppError> {
     let path = &a.scenario;
     let sc = Scenario::from_path(path)?;
+    if let Some(proof) = crate::bound::quick_infeasibility(&sc) {
+        return Err(Error::Infeasible(format!("{}: {proof}", path.display())).into());
+    }
     let m = &sc.mission;
     println!(
         "{}: mission \"{}\", T = {} s in N = {} slots of {} s at H = {} m, from {:?} to {:?}; \
