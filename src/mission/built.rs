@@ -141,9 +141,11 @@ impl Mission {
 
     /// Checks the invariants every mission holds: seq contiguous from 0, exactly
     /// one current = 1 (seq 0), autocontinue 1, mission_type 0, one slot entry
-    /// per item, a count MISSION_COUNT can carry, a valid home.
+    /// per item, a count MISSION_COUNT can carry, a valid home, and every
+    /// float32 field a finite number ([`super::wire`]).
     pub fn check(&self) -> Result<(), String> {
         geodesy::validate_origin(&self.home).map_err(|e| e.to_string())?;
+        super::wire::check_item_floats(&self.items, false)?;
         if self.items.len() != self.item_slots.len() {
             return Err(format!(
                 "{} items but {} slot entries",

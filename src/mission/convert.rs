@@ -282,6 +282,9 @@ pub fn build_mission(plan: &Plan, opts: &MissionOptions) -> Result<Mission, Miss
     }
     b.end(matches!(segs.last(), Some(Segment::Hover { .. })))?;
     b.number()?;
+    // Every float32 field finite (the checks above name the plan key; this
+    // one holds for whatever they missed).
+    super::wire::check_item_floats(&b.items, false).map_err(MissionError::InvalidPlan)?;
     Ok(b.into_mission())
 }
 

@@ -29,6 +29,7 @@ pub mod segments;
 #[cfg(test)]
 pub(crate) mod test_plans;
 pub mod validate;
+pub mod wire;
 
 pub use built::{Mission, SlotRange};
 pub use convert::build_mission;
@@ -36,7 +37,7 @@ pub use error::{MissionError, MAX_MISSION_ITEMS};
 pub use files::{
     export, export_all, load_mission, read_mission_json, read_qgc_plan, read_wpl, render,
     write_mission_json, write_qgc_plan, write_wpl, ExportFormat, MissionFile, QgcPlan, WplFile,
-    MISSION_FORMAT,
+    MAX_MISSION_FILE_BYTES, MISSION_FORMAT,
 };
 pub use geodesy::{enu_to_wgs84, wgs84_to_enu};
 pub use item::{item_has_position, MissionItem};

@@ -166,9 +166,9 @@ impl MissionOptions {
             )));
         }
         let r = self.acceptance_radius_m;
-        if !r.is_finite() || r < 0.0 {
+        if !super::wire::fits_f32(r) || r < 0.0 {
             return Err(MissionError::BadOptions(format!(
-                "acceptance radius {r} m must be a finite number >= 0"
+                "acceptance radius {r} m must be a number >= 0 that fits MAVLink's float32"
             )));
         }
         if self.autopilot == Autopilot::Ardupilot && r > 255.0 {

@@ -7,6 +7,7 @@ use super::error::MissionError;
 use super::geodesy;
 use super::geometry::{advance, dist, finite2, norm};
 use super::segments::STATIONARY_M;
+use super::wire::plan_f32;
 use crate::plan::Plan;
 
 /// Relative tolerance of the kinematic chain check (`q[n] = q[n−1] + v[n]·δt`).
@@ -42,6 +43,19 @@ fn validate_header(plan: &Plan) -> Result<(), MissionError> {
             plan.altitude_m
         )));
     }
+    // MAVLink's float32 fields: z of every positioned item, the home
+    // item's z, LOITER_TIME's seconds (at most N·slot_s).
+    plan_f32("altitude_m", plan.altitude_m, "z")?;
+    plan_f32(
+        "origin.alt_amsl_m",
+        plan.origin.alt_amsl_m,
+        "z of the home item",
+    )?;
+    plan_f32(
+        "slot_s",
+        plan.slot_s * plan.slots.len() as f64,
+        "LOITER_TIME seconds (slots × slot_s)",
+    )?;
     if !finite2(plan.start) || !finite2(plan.end) {
         return Err(MissionError::InvalidPlan(
             "start and end must be finite".to_string(),
@@ -96,6 +110,11 @@ fn validate_chain(plan: &Plan) -> Result<(), MissionError> {
             };
             return Err(MissionError::BrokenChain { slot: n, message });
         }
+        plan_f32(
+            &format!("slots[{i}].velocity"),
+            norm(s.velocity),
+            "DO_CHANGE_SPEED speed",
+        )?;
         if let Some(t) = &s.sensing_target {
             let moved = norm(s.velocity) * dt;
             if moved > STATIONARY_M {

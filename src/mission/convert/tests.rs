@@ -480,3 +480,39 @@ fn parse_and_display() {
     assert_eq!(Finish::default(), Finish::Hold);
     assert_eq!(Finish::Land.to_string(), "land");
 }
+
+#[test]
+fn values_beyond_float32_are_refused_naming_the_plan_key() {
+    // 1e308 and 3.5e38 round to inf as float32 (f32::MAX = 3.4028235e38);
+    // 3.4e38 still fits (and is absurd, but a number the wire carries).
+    for (alt, ok) in [(1e308, false), (3.5e38, false), (3.4e38, true)] {
+        let mut p = small_plan();
+        p.altitude_m = alt;
+        let r = build_mission(&p, &opts(Autopilot::Px4));
+        match (ok, r) {
+            (true, Ok(m)) => assert!(m.items.iter().all(|i| i.z.is_finite())),
+            (false, Err(e)) => {
+                assert_eq!(e.exit_code(), 2);
+                assert!(e.to_string().contains("altitude_m = "), "{e}");
+                assert!(e.to_string().contains("float32 z"), "{e}");
+            }
+            (ok, r) => panic!("altitude {alt}: want ok = {ok}, got {r:?}"),
+        }
+    }
+    let mut p = small_plan();
+    p.origin.alt_amsl_m = -1e39;
+    let e = build_mission(&p, &opts(Autopilot::Ardupilot)).unwrap_err();
+    assert!(e.to_string().contains("origin.alt_amsl_m = -1e39"), "{e}");
+    // LOITER_TIME's seconds: slots × slot_s.
+    let mut p = small_plan();
+    p.slot_s = 1e38;
+    let e = build_mission(&p, &opts(Autopilot::Px4)).unwrap_err();
+    assert!(e.to_string().contains("slot_s = "), "{e}");
+    // A PX4 acceptance radius beyond float32.
+    let o = MissionOptions {
+        acceptance_radius_m: 1e39,
+        ..opts(Autopilot::Px4)
+    };
+    let e = build_mission(&small_plan(), &o).unwrap_err();
+    assert!(e.to_string().contains("float32"), "{e}");
+}

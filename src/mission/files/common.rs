@@ -31,12 +31,25 @@ pub(crate) fn write(path: &Path, text: &str) -> Result<(), MissionError> {
     })
 }
 
-/// The whole file as text.
-pub(crate) fn read_text(path: &Path) -> Result<String, MissionError> {
-    std::fs::read_to_string(path).map_err(|e| MissionError::Io {
-        path: path.to_path_buf(),
-        source: e,
+/// The largest mission file (`.plan`, `.waypoints`, `.mission.json`) this
+/// tool reads: 64 MiB. A mission has at most 65 535 items
+/// ([`MAX_MISSION_ITEMS`](crate::mission::MAX_MISSION_ITEMS)), about 450
+/// bytes each in the pretty-printed JSON files (30 MB), 100 in WPL.
+pub const MAX_MISSION_FILE_BYTES: u64 = 64 * crate::util::MIB;
+
+/// The whole file as text, at most `limit` bytes.
+pub(crate) fn read_text_capped(path: &Path, limit: u64) -> Result<String, MissionError> {
+    crate::util::read_to_string_capped(path, limit, "a mission file").map_err(|e| {
+        MissionError::Io {
+            path: e.path,
+            source: e.source,
+        }
     })
+}
+
+/// The whole mission file as text (at most [`MAX_MISSION_FILE_BYTES`]).
+pub(crate) fn read_text(path: &Path) -> Result<String, MissionError> {
+    read_text_capped(path, MAX_MISSION_FILE_BYTES)
 }
 
 /// [`MissionError::BadFile`] for `path`.

@@ -146,8 +146,13 @@ pub fn write_mission_json(mission: &Mission, path: &Path) -> Result<(), MissionE
 /// Reads an `isac-mission/1` file back and checks it ([`Mission::check`],
 /// `item_count`).
 pub fn read_mission_json(path: &Path) -> Result<Mission, MissionError> {
-    let text = read_text(path)?;
-    let file: MissionFile = serde_json::from_str(&text).map_err(|e| {
+    parse_mission_json(&read_text(path)?, path)
+}
+
+/// Parses and checks `isac-mission/1` text ([`read_mission_json`]); `path`
+/// names it in errors.
+pub fn parse_mission_json(text: &str, path: &Path) -> Result<Mission, MissionError> {
+    let file: MissionFile = serde_json::from_str(text).map_err(|e| {
         bad(
             path,
             format!("line {} column {}: {e}", e.line(), e.column()),

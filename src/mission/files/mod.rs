@@ -22,10 +22,11 @@ use std::str::FromStr;
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
 
-use common::{bad, core_error, read_text, write};
+pub use common::MAX_MISSION_FILE_BYTES;
+use common::{bad, core_error, read_text_capped, write};
 pub use json::{
-    mission_json_string, read_mission_json, write_mission_json, JsonItem, MissionFile,
-    MISSION_FORMAT,
+    mission_json_string, parse_mission_json, read_mission_json, write_mission_json, JsonItem,
+    MissionFile, MISSION_FORMAT,
 };
 pub use qgc::{qgc_plan_string, read_qgc_plan, write_qgc_plan, QgcPlan};
 pub use wpl::{read_wpl, wpl_string, write_wpl, WplFile};
@@ -34,7 +35,7 @@ use crate::mission::built::Mission;
 use crate::mission::convert::build_mission;
 use crate::mission::error::MissionError;
 use crate::mission::options::MissionOptions;
-use crate::plan::{Plan, PLAN_FORMAT};
+use crate::plan::{Plan, MAX_PLAN_BYTES, PLAN_FORMAT};
 
 /// Which file `export` writes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, clap::ValueEnum)]
@@ -117,9 +118,10 @@ pub fn export_all(mission: &Mission, dir: &Path, stem: &str) -> Result<Vec<PathB
 
 /// Loads what an upload or export starts from: an `isac-mission/1` file (its
 /// autopilot must be `opts.autopilot`; the other options are the file's) or an
-/// `isac-plan/1` plan, converted with `opts`.
+/// `isac-plan/1` plan, converted with `opts`. The file is read once, at
+/// most [`MAX_PLAN_BYTES`] (a mission file at most [`MAX_MISSION_FILE_BYTES`]).
 pub fn load_mission(path: &Path, opts: &MissionOptions) -> Result<Mission, MissionError> {
-    let text = read_text(path)?;
+    let text = read_text_capped(path, MAX_PLAN_BYTES)?;
     let doc: Value = serde_json::from_str(&text).map_err(|e| {
         bad(
             path,
@@ -128,7 +130,16 @@ pub fn load_mission(path: &Path, opts: &MissionOptions) -> Result<Mission, Missi
     })?;
     match doc["format"].as_str() {
         Some(MISSION_FORMAT) => {
-            let m = read_mission_json(path)?;
+            if text.len() as u64 > MAX_MISSION_FILE_BYTES {
+                return Err(bad(
+                    path,
+                    format!(
+                        "larger than {}, the limit for a mission file",
+                        crate::util::size_text(MAX_MISSION_FILE_BYTES)
+                    ),
+                ));
+            }
+            let m = parse_mission_json(&text, path)?;
             if m.autopilot != opts.autopilot {
                 return Err(bad(
                     path,
@@ -141,7 +152,7 @@ pub fn load_mission(path: &Path, opts: &MissionOptions) -> Result<Mission, Missi
             Ok(m)
         }
         Some(PLAN_FORMAT) => {
-            let plan = Plan::from_path(path).map_err(|e| core_error(path, e))?;
+            let plan = Plan::from_json(&text, path).map_err(|e| core_error(path, e))?;
             build_mission(&plan, opts)
         }
         Some(other) => Err(bad(

@@ -22,6 +22,7 @@ use crate::mission::error::MissionError;
 use crate::mission::geodesy::{deg_to_e7, e7_to_deg};
 use crate::mission::item::{MissionItem, MAV_MISSION_TYPE_MISSION};
 use crate::mission::options::Autopilot;
+use crate::mission::wire::fits_f32;
 use crate::scenario::Origin;
 
 /// QGC `vehicleType` (MAV_TYPE_QUADROTOR).
@@ -218,6 +219,14 @@ impl SimpleItem {
     pub(crate) fn to_item(&self, k: usize) -> Result<MissionItem, String> {
         if self.params.len() != 7 {
             return Err("params is not an array of 7".into());
+        }
+        for (i, v) in self.params.iter().enumerate() {
+            if v.is_some_and(|x| i != 4 && i != 5 && !fits_f32(x)) {
+                return Err(format!(
+                    "params[{i}] = {:e} does not fit MAVLink's float32",
+                    v.unwrap_or_default()
+                ));
+            }
         }
         let p = |i: usize| self.params[i].map_or(f32::NAN, |x| x as f32);
         let deg = |v: Option<f64>| match v {

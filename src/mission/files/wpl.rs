@@ -18,6 +18,7 @@ use crate::mission::error::MissionError;
 use crate::mission::geodesy::{deg_to_e7, e7_to_deg};
 use crate::mission::item::{MissionItem, MAV_MISSION_TYPE_MISSION};
 use crate::mission::options::Autopilot;
+use crate::mission::wire::fits_f32;
 use crate::scenario::Origin;
 
 /// An f32 for a WPL column: 6 decimals when that reads back exactly (Mission
@@ -145,22 +146,37 @@ pub fn read_wpl(path: &Path) -> Result<WplFile, MissionError> {
         let e = |what: &str| bad(path, format!("line {lineno}: bad {what}"));
         let int = |i: usize, what: &str| cols[i].trim().parse::<i64>().map_err(|_| e(what));
         let flt = |i: usize, what: &str| cols[i].trim().parse::<f64>().map_err(|_| e(what));
+        // A float32 field: NaN ("unused") or a number float32 carries.
+        let f32c = |i: usize, what: &str| -> Result<f32, MissionError> {
+            let v = flt(i, what)?;
+            if v.is_nan() || fits_f32(v) {
+                Ok(v as f32)
+            } else {
+                Err(bad(
+                    path,
+                    format!("line {lineno}: {what} {v:e} does not fit MAVLink's float32"),
+                ))
+            }
+        };
         let to = |v: i64, what: &str| -> Result<u16, MissionError> {
             u16::try_from(v).map_err(|_| e(what))
         };
+        let to8 = |v: i64, what: &str| -> Result<u8, MissionError> {
+            u8::try_from(v).map_err(|_| e(what))
+        };
         out.push(MissionItem {
             seq: to(int(0, "seq")?, "seq")?,
-            current: to(int(1, "current")?, "current")? as u8,
-            frame: to(int(2, "frame")?, "frame")? as u8,
+            current: to8(int(1, "current")?, "current")?,
+            frame: to8(int(2, "frame")?, "frame")?,
             command: to(int(3, "command")?, "command")?,
-            param1: flt(4, "param1")? as f32,
-            param2: flt(5, "param2")? as f32,
-            param3: flt(6, "param3")? as f32,
-            param4: flt(7, "param4")? as f32,
+            param1: f32c(4, "param1")?,
+            param2: f32c(5, "param2")?,
+            param3: f32c(6, "param3")?,
+            param4: f32c(7, "param4")?,
             x: deg_to_e7(flt(8, "latitude")?).ok_or_else(|| e("latitude"))?,
             y: deg_to_e7(flt(9, "longitude")?).ok_or_else(|| e("longitude"))?,
-            z: flt(10, "altitude")? as f32,
-            autocontinue: to(int(11, "autocontinue")?, "autocontinue")? as u8,
+            z: f32c(10, "altitude")?,
+            autocontinue: to8(int(11, "autocontinue")?, "autocontinue")?,
             mission_type: MAV_MISSION_TYPE_MISSION,
         });
     }
