@@ -23,7 +23,7 @@ use crate::mission::{
     MISSION_FORMAT,
 };
 use crate::plan::Plan;
-use crate::util::read_to_string;
+use crate::util::read_to_string_capped;
 
 /// Runs `upload`: every check of the input before any network traffic.
 pub fn run(a: &UploadArgs, quiet: bool) -> Result<(), AppError> {
@@ -74,7 +74,7 @@ fn options(autopilot: Autopilot, finish: Finish) -> MissionOptions {
 
 /// The autopilot an `isac-mission/1` file was made for (None for a plan).
 fn file_autopilot(path: &Path) -> Result<Option<Autopilot>, AppError> {
-    let text = read_to_string(path)?;
+    let text = read_to_string_capped(path, crate::plan::MAX_PLAN_BYTES, "a plan or mission file")?;
     let doc: serde_json::Value = serde_json::from_str(&text).map_err(|e| Error::BadPlan {
         path: path.to_path_buf(),
         message: format!("line {} column {}: {e}", e.line(), e.column()),

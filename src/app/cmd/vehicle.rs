@@ -17,7 +17,7 @@ use crate::app::args::LinkOpts;
 use crate::app::error::AppError;
 use crate::link::{LinkConfig, TransferConfig, VehicleInfo};
 use crate::mission::Autopilot;
-use crate::util::read;
+use crate::util::read_capped;
 
 /// The transfer timings of `opts`, checked.
 pub fn transfer_config(opts: &LinkOpts) -> Result<TransferConfig, AppError> {
@@ -57,16 +57,24 @@ pub fn link_config(opts: &LinkOpts, autopilot: Option<Autopilot>) -> Result<Link
     })
 }
 
-/// Reads a 32-byte MAVLink 2 signing key.
+/// The size of a MAVLink 2 signing key file: the 32-byte secret itself.
+/// Nothing beyond it is read (`--signing-key /dev/zero` stops at once).
+pub const SIGNING_KEY_BYTES: u64 = 32;
+
+/// Reads a 32-byte MAVLink 2 signing key (at most [`SIGNING_KEY_BYTES`] are
+/// read; a longer file is refused).
 pub fn read_signing_key(path: &Path) -> Result<[u8; 32], AppError> {
-    let bytes = read(path)?;
-    <[u8; 32]>::try_from(bytes.as_slice()).map_err(|_| {
+    let wrong = |has: String| {
         AppError::bad_input(format!(
-            "{}: a MAVLink 2 signing key file holds exactly 32 bytes, this one has {}",
+            "{}: a MAVLink 2 signing key file holds exactly 32 bytes, this one has {has}",
             path.display(),
-            bytes.len()
         ))
-    })
+    };
+    let bytes = match read_capped(path, SIGNING_KEY_BYTES, "a signing key") {
+        Err(e) if e.is_too_large() => return Err(wrong("more (not read further)".into())),
+        r => r?,
+    };
+    <[u8; 32]>::try_from(bytes.as_slice()).map_err(|_| wrong(bytes.len().to_string()))
 }
 
 /// The mission flavour of `vehicle`, or bad input (exit 2) when its
@@ -107,6 +115,21 @@ mod tests {
             e.to_string().contains("exactly 32 bytes, this one has 31"),
             "{e}"
         );
+        // 33 bytes: refused after reading 33 (the cap is 32 + 1).
+        let long = dir.path().join("long.key");
+        std::fs::write(&long, [7u8; 33]).unwrap();
+        let e = read_signing_key(&long).unwrap_err();
+        assert_eq!(e.exit_code(), 2);
+        assert!(e.to_string().contains("this one has more"), "{e}");
+    }
+
+    #[test]
+    #[cfg(target_os = "linux")]
+    fn an_endless_key_file_is_refused_at_once() {
+        // /dev/zero never ends: only 33 bytes are read.
+        let e = read_signing_key(Path::new("/dev/zero")).unwrap_err();
+        assert_eq!(e.exit_code(), 2);
+        assert!(e.to_string().contains("exactly 32 bytes"), "{e}");
     }
 
     #[test]
