@@ -95,6 +95,8 @@ def parse_args(argv=None) -> argparse.Namespace:
                    help="upload: wall seconds before re-requesting an unanswered item")
     p.add_argument("--request-retries", type=int, default=5,
                    help="upload: re-requests before the transfer is aborted")
+    p.add_argument("--refuse-arming", action="store_true",
+                   help="answer every arm command MAV_RESULT_DENIED (pre-arm checks failing)")
     p.add_argument("--sysid", type=int, default=1)
     p.add_argument("--compid", type=int, default=1)
     p.add_argument("--log", metavar="FILE", default=None, help="log here instead of stderr")

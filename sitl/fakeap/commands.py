@@ -50,6 +50,9 @@ class Commands:
     def _arm_disarm(self, p) -> int:
         fl = self.v.flight
         if p[0] >= 0.5:
+            if getattr(self.v.args, "refuse_arming", False):
+                self.log("arming refused (--refuse-arming)")
+                return R.MAV_RESULT_DENIED
             fl.arm()
             return R.MAV_RESULT_ACCEPTED
         if fl.armed and not fl.landed and int(round(p[1])) != FORCE_DISARM_MAGIC:

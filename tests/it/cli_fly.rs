@@ -255,3 +255,47 @@ fn fly_with_another_scenario_is_bad_input() {
     );
     assert!(!track.exists(), "nothing written");
 }
+
+#[test]
+fn a_failed_upload_or_a_refused_arming_leaves_no_track_file() {
+    // Issue 18: the track is created only with its first sample. An old
+    // track of the same name is left as it was.
+    let dir = temp_dir();
+    let plan = fig3_plan(dir.path());
+    let p = plan.to_str().unwrap();
+    for (why, extra, code) in [
+        ("upload rejected", &["--max-items", "5"][..], 5),
+        ("arming refused", &["--refuse-arming"][..], 5),
+    ] {
+        let home = home_at_start(&plan);
+        let mut args = vec!["--flavor", "ardupilot", "--speedup", "10", "--home", &home];
+        args.extend_from_slice(extra);
+        let fake = Fake::start(&args);
+        let url = fake.url();
+        let track = dir.path().join("new-track.csv");
+        let o = run_bin(
+            &fly_args(p, &url, "ardupilot", track.to_str().unwrap()),
+            Duration::from_secs(120),
+        );
+        assert_eq!(o.code, code, "{why}: {}", o.stderr);
+        assert!(!track.exists(), "{why}: a track file was left behind");
+        let old = dir.path().join("old-track.csv");
+        std::fs::write(&old, "yesterday's flight\n").unwrap();
+        let o = run_bin(
+            &fly_args(p, &url, "ardupilot", old.to_str().unwrap()),
+            Duration::from_secs(120),
+        );
+        assert_eq!(o.code, code, "{why}: {}", o.stderr);
+        assert_eq!(
+            std::fs::read_to_string(&old).unwrap(),
+            "yesterday's flight\n",
+            "{why}"
+        );
+        let stray: Vec<_> = std::fs::read_dir(dir.path())
+            .unwrap()
+            .filter_map(|e| e.ok())
+            .filter(|e| e.file_name().to_string_lossy().starts_with(".track-"))
+            .collect();
+        assert!(stray.is_empty(), "{why}: temporary track files left");
+    }
+}

@@ -14,8 +14,11 @@
 //!   the vehicle's `time_boot_ms` since the first sample after the mission
 //!   start, so a simulator running faster than real time (`--speedup`) is
 //!   measured in simulated seconds and no speed-up hint is needed.
-//! - The track CSV is written as the samples arrive (flushed every second), so
-//!   an interrupted flight leaves its track behind; it is not written atomically.
+//! - The track CSV ([`TrackFile`]) is created, with its header, only when the
+//!   first position sample arrives, so a failed upload or a refused arming
+//!   leaves no empty or header-only file (and an old track of that name
+//!   untouched); from then on it is written as the samples arrive (flushed
+//!   every second), so an interrupted flight leaves its track behind.
 //! - The flight ends when the vehicle reports the last item reached
 //!   (`MISSION_ITEM_REACHED`, or `MISSION_CURRENT` with state COMPLETE). Ctrl-C
 //!   stops the recording only — the vehicle keeps flying its mission in AUTO;
@@ -30,14 +33,14 @@
 //! - Exit 6 when a target got less sensing time than planned, or the flight
 //!   was interrupted.
 
-use std::fs::File;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::time::{Duration, Instant};
 
 use indicatif::ProgressBar;
 use mavlink::dialects::ardupilotmega::{MavCmd, MavMessage, MissionState};
 use mavlink::MavHeader;
 
+use super::fly_track::TrackFile;
 use super::upload::send_mission;
 use super::vehicle::{block_on, link_config, transfer_config, vehicle_autopilot};
 use crate::app::args::FlyArgs;
@@ -50,7 +53,7 @@ use crate::mission::geodesy::e7_to_deg;
 use crate::mission::{build_mission, wgs84_to_enu, Autopilot, Mission, MissionOptions};
 use crate::plan::Plan;
 use crate::scenario::{Origin, Scenario};
-use crate::util::{write_atomic, IoError};
+use crate::util::write_atomic;
 
 /// `GLOBAL_POSITION_INT`'s message id.
 const MSG_GLOBAL_POSITION_INT: f32 = 33.0;
@@ -84,8 +87,7 @@ struct Recorder {
     current: u16,
     last_seq: u16,
     samples: Vec<TrackSample>,
-    csv: csv::Writer<File>,
-    path: PathBuf,
+    csv: TrackFile,
     last_flush: Instant,
     last_position: Instant,
     done: bool,
@@ -98,10 +100,6 @@ struct Recorder {
 }
 
 impl Recorder {
-    fn io(&self, e: impl Into<std::io::Error>) -> AppError {
-        IoError::new(&self.path, e.into()).into()
-    }
-
     fn on_message(&mut self, h: &MavHeader, m: &MavMessage) -> Result<(), AppError> {
         if u8::try_from(h.system_id).ok() != Some(self.vehicle) {
             return Ok(());
@@ -121,11 +119,11 @@ impl Recorder {
                     speed_mps: (f64::from(p.vx) / 100.0).hypot(f64::from(p.vy) / 100.0),
                     item: self.current,
                 };
-                self.csv.serialize(s).map_err(|e| self.io(e))?;
+                self.csv.write(&s)?;
                 self.samples.push(s);
                 self.last_position = Instant::now();
                 if self.last_flush.elapsed() > Duration::from_secs(1) {
-                    self.csv.flush().map_err(|e| self.io(e))?;
+                    self.csv.flush()?;
                     self.last_flush = Instant::now();
                 }
                 self.bar.set_message(format!(
@@ -190,10 +188,7 @@ pub fn run(a: &FlyArgs, quiet: bool) -> Result<(), AppError> {
         &mission_options(a, a.autopilot.unwrap_or(Autopilot::Px4)),
     )?;
     let cfg = transfer_config(&a.link)?;
-    let csv = csv::WriterBuilder::new()
-        .has_headers(false)
-        .from_path(&a.track)
-        .map_err(|e| IoError::new(&a.track, e.into()))?;
+    let csv = TrackFile::prepare(&a.track)?;
     let (stop, rec, mission) = block_on(fly(a, &plan, pre, &cfg, csv, quiet))??;
     let end = FlightEnd {
         completed: stop == Stop::Completed,
@@ -227,7 +222,7 @@ async fn fly(
     plan: &Plan,
     pre: Mission,
     cfg: &TransferConfig,
-    csv: csv::Writer<File>,
+    csv: TrackFile,
     quiet: bool,
 ) -> Result<(Stop, Recorder, Mission), AppError> {
     let l = Link::connect(link_config(&a.link, a.autopilot)?).await?;
@@ -251,7 +246,6 @@ async fn fly(
         last_seq: u16::try_from(items.saturating_sub(1)).unwrap_or(u16::MAX),
         samples: Vec::new(),
         csv,
-        path: a.track.clone(),
         last_flush: Instant::now(),
         last_position: Instant::now(),
         done: false,
@@ -261,7 +255,6 @@ async fn fly(
         bar: flight_bar(items, quiet),
         items,
     };
-    rec.csv.write_record(TRACK_HEADER).map_err(|e| rec.io(e))?;
     start_mission(&l, &mut rx, l.vehicle().flavor).await?;
     if !quiet {
         println!(
@@ -271,7 +264,7 @@ async fn fly(
     }
     let stop = record(&mut rx, &mut rec).await?;
     rec.bar.finish_and_clear();
-    rec.csv.flush().map_err(|e| rec.io(e))?;
+    rec.csv.flush()?;
     Ok((stop, rec, mission))
 }
 
@@ -297,7 +290,14 @@ fn check_scenario(plan: &Plan, sc: &Scenario) -> Result<(), AppError> {
 }
 
 fn print_report(r: &FlightReport, track: &Path, n: usize) {
-    println!("wrote {} ({n} samples)", track.display());
+    if n == 0 {
+        println!(
+            "no position sample arrived: no track written to {}",
+            track.display()
+        );
+    } else {
+        println!("wrote {} ({n} samples)", track.display());
+    }
     print!("{r}");
 }
 

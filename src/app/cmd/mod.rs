@@ -8,6 +8,7 @@ pub mod evaluate;
 pub mod export;
 pub mod figures;
 pub mod fly;
+pub mod fly_track;
 pub mod plan;
 pub mod upload;
 pub mod vehicle;
