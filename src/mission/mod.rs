@@ -35,9 +35,9 @@ pub use built::{Mission, SlotRange};
 pub use convert::build_mission;
 pub use error::{MissionError, MAX_MISSION_ITEMS};
 pub use files::{
-    export, export_all, load_mission, read_mission_json, read_qgc_plan, read_wpl, render,
-    write_mission_json, write_qgc_plan, write_wpl, ExportFormat, MissionFile, QgcPlan, WplFile,
-    MAX_MISSION_FILE_BYTES, MISSION_FORMAT,
+    export, export_all, load_mission, parse_mission_json, parse_qgc_plan, parse_wpl,
+    read_mission_json, read_qgc_plan, read_wpl, render, write_mission_json, write_qgc_plan,
+    write_wpl, ExportFormat, MissionFile, QgcPlan, WplFile, MAX_MISSION_FILE_BYTES, MISSION_FORMAT,
 };
 pub use geodesy::{enu_to_wgs84, wgs84_to_enu};
 pub use item::{item_has_position, MissionItem};

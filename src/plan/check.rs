@@ -49,13 +49,13 @@ fn check_header(p: &Plan) -> Result<(), Invalid> {
     if !(-90.0..=90.0).contains(&o.lat_deg) {
         return Err((
             "origin.lat_deg".into(),
-            format!("{} is not in [-90, 90]", o.lat_deg),
+            format!("{} is not a latitude in [-90, 90]", o.lat_deg),
         ));
     }
     if !(-180.0..=180.0).contains(&o.lon_deg) {
         return Err((
             "origin.lon_deg".into(),
-            format!("{} is not in [-180, 180]", o.lon_deg),
+            format!("{} is not a longitude in [-180, 180]", o.lon_deg),
         ));
     }
     range("origin.alt_amsl_m", o.alt_amsl_m, lim::ALT_AMSL_M)?;

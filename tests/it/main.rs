@@ -18,6 +18,7 @@ mod cli_fly;
 mod cli_plan;
 mod cli_upload;
 mod evaluate_violations;
+mod fuzz_corpus;
 mod link_sitl;
 mod mission_export;
 mod pinned;

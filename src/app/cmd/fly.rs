@@ -57,17 +57,7 @@ use crate::util::write_atomic;
 
 /// `GLOBAL_POSITION_INT`'s message id.
 const MSG_GLOBAL_POSITION_INT: f32 = 33.0;
-/// The header of the track CSV (`shared/spec/cli.md`).
-pub const TRACK_HEADER: [&str; 8] = [
-    "time_s",
-    "lat",
-    "lon",
-    "alt_m",
-    "x_m",
-    "y_m",
-    "speed_mps",
-    "item",
-];
+pub use super::fly_track::TRACK_HEADER;
 /// Position telemetry silent this long (wall time) ends the flight recording.
 const TELEMETRY_LOST: Duration = Duration::from_secs(5);
 

@@ -18,7 +18,17 @@ use crate::app::error::AppError;
 use crate::flight::TrackSample;
 use crate::util::{output_target, IoError, OutputTarget};
 
-use super::fly::TRACK_HEADER;
+/// The header of the track CSV (`shared/spec/cli.md`).
+pub const TRACK_HEADER: [&str; 8] = [
+    "time_s",
+    "lat",
+    "lon",
+    "alt_m",
+    "x_m",
+    "y_m",
+    "speed_mps",
+    "item",
+];
 
 /// Where the rows go.
 enum State {

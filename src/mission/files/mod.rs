@@ -28,8 +28,8 @@ pub use json::{
     mission_json_string, parse_mission_json, read_mission_json, write_mission_json, JsonItem,
     MissionFile, MISSION_FORMAT,
 };
-pub use qgc::{qgc_plan_string, read_qgc_plan, write_qgc_plan, QgcPlan};
-pub use wpl::{read_wpl, wpl_string, write_wpl, WplFile};
+pub use qgc::{parse_qgc_plan, qgc_plan_string, read_qgc_plan, write_qgc_plan, QgcPlan};
+pub use wpl::{parse_wpl, read_wpl, wpl_string, write_wpl, WplFile};
 
 use crate::mission::built::Mission;
 use crate::mission::convert::build_mission;

@@ -349,8 +349,13 @@ impl QgcPlan {
 
 /// Reads a QGroundControl `.plan` file (SimpleItems only).
 pub fn read_qgc_plan(path: &Path) -> Result<QgcPlan, MissionError> {
-    let text = read_text(path)?;
-    let file: PlanFile = serde_json::from_str(&text).map_err(|e| {
+    parse_qgc_plan(&read_text(path)?, path)
+}
+
+/// Parses QGroundControl `.plan` text ([`read_qgc_plan`]); `path` names it
+/// in errors.
+pub fn parse_qgc_plan(text: &str, path: &Path) -> Result<QgcPlan, MissionError> {
+    let file: PlanFile = serde_json::from_str(text).map_err(|e| {
         if e.is_syntax() || e.is_eof() {
             bad(
                 path,

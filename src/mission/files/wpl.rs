@@ -121,7 +121,11 @@ impl WplFile {
 
 /// Reads a `QGC WPL 110` file ('#' comment lines and blank lines skipped).
 pub fn read_wpl(path: &Path) -> Result<WplFile, MissionError> {
-    let text = read_text(path)?;
+    parse_wpl(&read_text(path)?, path)
+}
+
+/// Parses `QGC WPL 110` text ([`read_wpl`]); `path` names it in errors.
+pub fn parse_wpl(text: &str, path: &Path) -> Result<WplFile, MissionError> {
     let mut lines = text.lines();
     if lines.next().map(str::trim) != Some("QGC WPL 110") {
         return Err(bad(path, "first line is not \"QGC WPL 110\""));

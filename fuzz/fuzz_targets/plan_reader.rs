@@ -1,0 +1,7 @@
+//! cargo-fuzz target: `checks/plan_reader.rs` on every input.
+#![no_main]
+
+#[path = "../checks/plan_reader.rs"]
+mod checks;
+
+libfuzzer_sys::fuzz_target!(|data: &[u8]| checks::check(data));
