@@ -86,7 +86,9 @@ fn p2_plan(
         Ok(p2) => p2,
         Err(e) => {
             return match unless_cancelled(observer, e)? {
-                e @ (Error::Solver(_) | Error::Infeasible(_)) => Ok(Err(e.to_string())),
+                e @ (Error::Solver(_) | Error::NotFound(_) | Error::Infeasible(_)) => {
+                    Ok(Err(e.to_string()))
+                }
                 e => Err(e),
             }
         }

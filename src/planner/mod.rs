@@ -22,8 +22,8 @@ pub mod proposed;
 mod tests;
 
 use crate::error::{Error, Result};
+use crate::observe::checkpoint;
 use crate::observe::{Event, Observer, Phase};
-use crate::optimize::cancel::checkpoint;
 use crate::plan::Plan;
 use crate::planner::common::unless_cancelled;
 use crate::scenario::Scenario;
@@ -33,12 +33,17 @@ use crate::scheme::Scheme;
 /// when it asks: the result is then the cancelled solve's error). A
 /// feasible plan ends with [`Event::Finished`].
 ///
-/// The cheap infeasibility proofs ([`crate::bound::quick_infeasibility`]:
-/// E > N, Σ n_e > N, a path out of reach) come first, before any scheme's
-/// search, so an obviously infeasible scenario ends at once.
+/// Infeasibility is a claim about every plan (`shared/spec/cli.md`, exit 3):
+/// it is made only with a proof, checked first: the cheap proofs
+/// ([`crate::bound::quick_infeasibility`]: E > N, Σ n_e > N, a path out of
+/// reach, at most one O(E²) spanning tree) before the lower bound's
+/// ([`crate::bound`]), so an obviously infeasible scenario ends at once. A
+/// scheme whose search finds nothing ([`Error::NotFound`]) on a scenario
+/// the bound does not prove infeasible ends with [`Error::NoPlanFound`]
+/// (exit 1).
 pub fn plan(sc: &Scenario, scheme: Scheme, observer: &dyn Observer) -> Result<Plan> {
     checkpoint(observer)?;
-    if let Some(proof) = crate::bound::quick_infeasibility(sc) {
+    if let Some(proof) = infeasibility_proof(sc) {
         return Err(Error::Infeasible(proof));
     }
     observer.observe(&Event::PhaseStarted {
@@ -60,6 +65,17 @@ pub fn plan(sc: &Scenario, scheme: Scheme, observer: &dyn Observer) -> Result<Pl
             });
             Ok(plan)
         }
-        Err(e) => Err(unless_cancelled(observer, e)?),
+        Err(e) => Err(match unless_cancelled(observer, e)? {
+            Error::NotFound(reason) => Error::NoPlanFound { scheme, reason },
+            other => other,
+        }),
     }
+}
+
+/// The lower bound's proof that no plan of `sc` is feasible, if it has one
+/// (a target out of reach or needing more than N_s^max sensing slots, a rate
+/// no slot schedule reaches, a path too long for the slots, …).
+/// The cheap proofs come first ([`crate::bound::quick_infeasibility`]).
+pub fn infeasibility_proof(sc: &Scenario) -> Option<String> {
+    crate::bound::quick_infeasibility(sc).or_else(|| crate::bound::lower_bound(sc).infeasible)
 }

@@ -8,7 +8,7 @@ use super::{IoError, MIB};
 
 /// `limit` bytes as text: "16 MiB", "64 bytes".
 pub fn size_text(limit: u64) -> String {
-    if limit >= MIB && limit % MIB == 0 {
+    if limit >= MIB && limit.is_multiple_of(MIB) {
         format!("{} MiB", limit / MIB)
     } else {
         format!("{limit} bytes")

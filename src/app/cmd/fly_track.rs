@@ -42,7 +42,7 @@ enum State {
     /// A FIFO or a device, opened at the first sample.
     Device(PathBuf),
     /// The track file, header written.
-    Open(csv::Writer<Box<dyn Write>>),
+    Open(Box<csv::Writer<Box<dyn Write>>>),
 }
 
 /// The track CSV of one flight (see the module documentation).
@@ -124,7 +124,7 @@ impl TrackFile {
             State::Open(_) => unreachable!("handled above"),
         };
         w.flush().map_err(|e| self.io(e))?;
-        self.state = State::Open(w);
+        self.state = State::Open(Box::new(w));
         Ok(())
     }
 
