@@ -2,10 +2,10 @@
 # Runs every cargo-fuzz target in fuzz/ for SECONDS each (default 20):
 #   scripts/fuzz.sh [SECONDS]
 # Installs cargo-fuzz from crates.io when it is missing. Works on the
-# stable toolchain: `--sanitizer none` needs no sanitizer runtime, and
-# RUSTC_BOOTSTRAP=1 lets cargo-fuzz pass its one unstable flag
-# (-Zunstable-options for the coverage instrumentation options). One target
-# by hand:
+# stable toolchain: `--sanitizer none` needs no sanitizer runtime (and makes
+# cargo-fuzz pass no -Z flag); RUSTC_BOOTSTRAP=1 is set as in every run
+# measured (README, "Fuzzing"). The first build takes long (every
+# dependency again, instrumented). One target by hand:
 #   cd fuzz && RUSTC_BOOTSTRAP=1 cargo fuzz run --sanitizer none scenario
 # Each run reads the committed seeds in fuzz/corpus/TARGET and keeps what
 # it finds in fuzz/work/TARGET (ignored by git), so the committed corpus
