@@ -19,3 +19,11 @@ cargo fmt --all -- --check
 # (a smoke run each), sharing the tests' build.
 cargo test --tests --benches
 sitl/.venv/bin/python -m pytest sitl -q
+# The fuzz targets' checks already ran above on the committed corpus
+# (tests/it/fuzz_corpus.rs). Fuzzing itself needs cargo-fuzz and a second,
+# instrumented build of every dependency, far more than this script's
+# 15-minute budget on a fresh 2-core machine (README, "Fuzzing"): opt in
+# with FUZZ_SECONDS=20 scripts/test.sh.
+if [ -n "${FUZZ_SECONDS:-}" ]; then
+    scripts/fuzz.sh "$FUZZ_SECONDS"
+fi

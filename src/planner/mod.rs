@@ -34,10 +34,13 @@ use crate::scheme::Scheme;
 /// feasible plan ends with [`Event::Finished`].
 ///
 /// Infeasibility is a claim about every plan (`shared/spec/cli.md`, exit 3):
-/// it is made only with the lower bound's proof ([`crate::bound`]), checked
-/// first (cheap next to any scheme). A scheme whose search finds nothing
-/// ([`Error::NotFound`]) on a scenario the bound does not prove infeasible
-/// ends with [`Error::NoPlanFound`] (exit 1).
+/// it is made only with a proof, checked first: the cheap proofs
+/// ([`crate::bound::quick_infeasibility`]: E > N, Σ n_e > N, a path out of
+/// reach, at most one O(E²) spanning tree) before the lower bound's
+/// ([`crate::bound`]), so an obviously infeasible scenario ends at once. A
+/// scheme whose search finds nothing ([`Error::NotFound`]) on a scenario
+/// the bound does not prove infeasible ends with [`Error::NoPlanFound`]
+/// (exit 1).
 pub fn plan(sc: &Scenario, scheme: Scheme, observer: &dyn Observer) -> Result<Plan> {
     checkpoint(observer)?;
     if let Some(proof) = infeasibility_proof(sc) {
@@ -72,6 +75,7 @@ pub fn plan(sc: &Scenario, scheme: Scheme, observer: &dyn Observer) -> Result<Pl
 /// The lower bound's proof that no plan of `sc` is feasible, if it has one
 /// (a target out of reach or needing more than N_s^max sensing slots, a rate
 /// no slot schedule reaches, a path too long for the slots, …).
+/// The cheap proofs come first ([`crate::bound::quick_infeasibility`]).
 pub fn infeasibility_proof(sc: &Scenario) -> Option<String> {
-    crate::bound::lower_bound(sc).infeasible
+    crate::bound::quick_infeasibility(sc).or_else(|| crate::bound::lower_bound(sc).infeasible)
 }

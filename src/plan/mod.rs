@@ -4,6 +4,8 @@
 //! A plan holds enough to recompute every figure it states; [`crate::evaluate`](mod@crate::evaluate)
 //! does exactly that.
 
+mod check;
+
 use std::path::Path;
 
 use serde::{Deserialize, Serialize};
@@ -153,11 +155,24 @@ pub struct SolveReport {
     pub notes: Vec<String>,
 }
 
+/// The largest plan file this tool reads: 256 MiB. A plan of N = 100 000
+/// slots (the scenario's limit) with K·M = 24 beamformer entries per slot is
+/// about 240 MB of pretty-printed JSON; the bundled scenarios' plans are
+/// under 1 MB.
+pub const MAX_PLAN_BYTES: u64 = 256 * crate::util::MIB;
+
 impl Plan {
-    /// Reads and parses a plan file.
+    /// Reads and parses a plan file (at most [`MAX_PLAN_BYTES`]).
     pub fn from_path(path: &Path) -> Result<Plan> {
-        let text = crate::util::read_to_string(path)?;
-        let plan: Plan = serde_json::from_str(&text).map_err(|e| Error::BadPlan {
+        let text = crate::util::read_to_string_capped(path, MAX_PLAN_BYTES, "a plan")?;
+        Plan::from_json(&text, path)
+    }
+
+    /// Parses and checks plan text; `path` names it in errors. Beyond the
+    /// JSON types, every number must be in the scenario format's range and
+    /// every text printable (`check`).
+    pub fn from_json(text: &str, path: &Path) -> Result<Plan> {
+        let plan: Plan = serde_json::from_str(text).map_err(|e| Error::BadPlan {
             path: path.to_path_buf(),
             message: format!("line {} column {}: {}", e.line(), e.column(), e),
         })?;
@@ -170,6 +185,10 @@ impl Plan {
                 ),
             });
         }
+        check::check_plan(&plan).map_err(|(key, why)| Error::BadPlan {
+            path: path.to_path_buf(),
+            message: format!("key `{key}`: {why}"),
+        })?;
         Ok(plan)
     }
 
