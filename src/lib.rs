@@ -20,7 +20,8 @@
 //! 12. [`link`] — the MAVLink link and the mission protocol;
 //! 13. [`flight`] — a flown track held against its plan;
 //! 14. [`figures`] — plotters figures;
-//! 15. [`app`] — the binary's commands (arguments, exit codes, progress).
+//! 15. [`service`] — `serve`: plan jobs, their store, vehicle links, the HTTP API;
+//! 16. [`app`] — the binary's commands (arguments, exit codes, progress).
 #![warn(missing_docs)]
 
 pub mod app;
@@ -39,6 +40,7 @@ pub mod plan;
 pub mod planner;
 pub mod scenario;
 pub mod scheme;
+pub mod service;
 pub mod util;
 
 // The surface most callers need (benches and the binary use these paths).

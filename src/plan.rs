@@ -183,10 +183,15 @@ impl Plan {
         self.slots.len() as f64 * self.slot_s
     }
 
+    /// The text of `plan.json`: the plan as pretty JSON (what [`Plan::write`]
+    /// writes and the service serves).
+    pub fn to_json_string(&self) -> Result<String> {
+        serde_json::to_string_pretty(self).map_err(|e| Error::Internal(e.to_string()))
+    }
+
     /// Writes the plan as pretty JSON, atomically (temporary file + rename).
     pub fn write(&self, path: &Path) -> Result<()> {
-        let text =
-            serde_json::to_string_pretty(self).map_err(|e| Error::Internal(e.to_string()))?;
+        let text = self.to_json_string()?;
         Ok(crate::util::write_atomic(path, text.as_bytes())?)
     }
 }

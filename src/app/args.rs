@@ -87,6 +87,45 @@ pub enum Command {
     /// CSV track and report it against the plan (exit 6 if a target got less
     /// sensing time than planned).
     Fly(FlyArgs),
+    /// Run the planner as a service (shared/spec/service.md): plan jobs with
+    /// progress, persistence in DIR, live vehicle links, an HTTP API on
+    /// 127.0.0.1; prints `LISTENING http://HOST:PORT` once it accepts
+    /// connections.
+    Serve(ServeArgs),
+}
+
+/// `serve [--listen ADDR] [--data DIR] [--vehicle NAME=URL]... [--workers N]`.
+#[derive(Debug, Clone, Args)]
+pub struct ServeArgs {
+    /// Address to listen on (port 0: a free one). A non-loopback address
+    /// needs --allow-remote.
+    #[arg(long, default_value = "127.0.0.1:8080")]
+    pub listen: std::net::SocketAddr,
+    /// Allow a non-loopback --listen (every /v1 request still needs the token).
+    #[arg(long)]
+    pub allow_remote: bool,
+    /// A host name (besides localhost and loopback addresses) that requests
+    /// may carry in their Host header; repeatable.
+    #[arg(long = "allow-host", value_name = "NAME")]
+    pub allow_hosts: Vec<String>,
+    /// Data directory: the access token (DIR/token, 0600) and the job store.
+    #[arg(long, value_name = "DIR", default_value = "isac-service")]
+    pub data: PathBuf,
+    /// A vehicle to hold a MAVLink link to; repeatable.
+    #[arg(long = "vehicle", value_name = "NAME=URL")]
+    pub vehicles: Vec<String>,
+    /// A vehicle's MAVLink 2 signing key: a 32-byte file of mode 0600; repeatable.
+    #[arg(long = "vehicle-key", value_name = "NAME=FILE")]
+    pub vehicle_keys: Vec<String>,
+    /// Solver threads (default: the available cores).
+    #[arg(long)]
+    pub workers: Option<usize>,
+    /// Plan jobs that may wait for a worker; more get 503 with Retry-After.
+    #[arg(long, default_value_t = 64)]
+    pub queue: usize,
+    /// The longest one plan job may solve, s.
+    #[arg(long, value_name = "S", default_value_t = 1800.0)]
+    pub job_time_limit: f64,
 }
 
 /// `check SCENARIO`.

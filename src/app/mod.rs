@@ -26,5 +26,6 @@ pub fn run(cli: &Cli) -> Result<(), AppError> {
         Command::Download(a) => cmd::download::run(a, quiet),
         Command::Clear(a) => cmd::clear::run(a, quiet),
         Command::Fly(a) => cmd::fly::run(a, quiet),
+        Command::Serve(a) => cmd::serve::run(a),
     }
 }

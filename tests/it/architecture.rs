@@ -25,6 +25,7 @@ const LAYERS: &[&[&str]] = &[
     &["link"],
     &["flight"],
     &["figures"],
+    &["service"],
     &["app"],
 ];
 

@@ -23,3 +23,4 @@ mod mission_export;
 mod pinned;
 mod scenario_errors;
 mod scenario_fuzz;
+mod serve;

@@ -9,5 +9,6 @@ pub mod export;
 pub mod figures;
 pub mod fly;
 pub mod plan;
+pub mod serve;
 pub mod upload;
 pub mod vehicle;

@@ -1,0 +1,61 @@
+//! The OpenAPI 3 document of every `/v1` endpoint, generated from the
+//! handlers' annotations (utoipa), served at `/v1/openapi.json`.
+
+use utoipa::openapi::security::{HttpAuthScheme, HttpBuilder, SecurityScheme};
+use utoipa::openapi::{ObjectBuilder, RefOr, Schema};
+use utoipa::{Modify, OpenApi, PartialSchema, ToSchema};
+
+use super::api::{plans, vehicles};
+use super::error::ErrorBody;
+use super::progress::JobProgress;
+use super::store::{ActionRow, JobState};
+use super::vehicles::{Position, VehicleView};
+
+/// Any JSON object (the plan file, a QGroundControl `.plan`, `isac-mission/1`).
+pub struct AnyObject;
+
+impl PartialSchema for AnyObject {
+    fn schema() -> RefOr<Schema> {
+        RefOr::T(Schema::Object(ObjectBuilder::new().build()))
+    }
+}
+
+impl ToSchema for AnyObject {}
+
+struct Bearer;
+
+impl Modify for Bearer {
+    fn modify(&self, doc: &mut utoipa::openapi::OpenApi) {
+        let c = doc.components.get_or_insert_with(Default::default);
+        c.add_security_scheme(
+            "bearer",
+            SecurityScheme::Http(HttpBuilder::new().scheme(HttpAuthScheme::Bearer).build()),
+        );
+    }
+}
+
+/// The document.
+#[derive(OpenApi)]
+#[openapi(
+    info(title = "isac-planner service", description = "Plan jobs, their progress and results, and live vehicle links (shared/spec/service.md)."),
+    paths(
+        plans::create_plan, plans::list_plans, plans::get_plan, plans::plan_events,
+        plans::delete_plan, plans::plan_json, plans::mission_plan, plans::mission_waypoints,
+        plans::mission_json, plans::plot,
+        vehicles::list_vehicles, vehicles::get_vehicle, vehicles::vehicle_events_sse,
+        vehicles::create_upload, vehicles::get_upload, vehicles::cancel_upload,
+        vehicles::mission_start, vehicles::mission_clear,
+    ),
+    components(schemas(
+        ErrorBody, JobState, JobProgress, ActionRow, Position, VehicleView, AnyObject,
+        plans::CreatePlan, plans::Created, plans::PlanSummary, plans::PlanList, plans::JobView,
+        vehicles::VehicleList, vehicles::CreateUpload, vehicles::ActionId,
+    )),
+    modifiers(&Bearer),
+)]
+pub struct ApiDoc;
+
+/// The document as JSON text.
+pub fn document() -> String {
+    ApiDoc::openapi().to_json().unwrap_or_else(|_| "{}".into())
+}
