@@ -9,7 +9,7 @@
 //! Files, upstream first: [`clock`], [`store`], [`error`], [`input`]
 //! (a request's scenario, parsed as the CLI parses it), [`progress`],
 //! [`jobs`], [`vehicles`], [`vehicle_task`], [`state`], [`auth`] (token and
-//! `Host` allow-list), [`sse`], [`api`], [`openapi`], [`page`], and this
+//! `Host` allow-list), [`sse`], [`schema`], [`api`], [`openapi`], [`page`], and this
 //! file: the router and [`run`].
 //!
 //! Security defaults: loopback only unless `allow_remote`; every `/v1`
@@ -25,6 +25,7 @@ pub mod jobs;
 pub mod openapi;
 pub mod page;
 pub mod progress;
+pub mod schema;
 pub mod sse;
 pub mod state;
 pub mod store;

@@ -2,25 +2,14 @@
 //! handlers' annotations (utoipa), served at `/v1/openapi.json`.
 
 use utoipa::openapi::security::{HttpAuthScheme, HttpBuilder, SecurityScheme};
-use utoipa::openapi::{ObjectBuilder, RefOr, Schema};
-use utoipa::{Modify, OpenApi, PartialSchema, ToSchema};
+use utoipa::{Modify, OpenApi};
 
 use super::api::{plans, vehicles};
 use super::error::ErrorBody;
 use super::progress::JobProgress;
+use super::schema::AnyObject;
 use super::store::{ActionRow, JobState};
 use super::vehicles::{Position, VehicleView};
-
-/// Any JSON object (the plan file, a QGroundControl `.plan`, `isac-mission/1`).
-pub struct AnyObject;
-
-impl PartialSchema for AnyObject {
-    fn schema() -> RefOr<Schema> {
-        RefOr::T(Schema::Object(ObjectBuilder::new().build()))
-    }
-}
-
-impl ToSchema for AnyObject {}
 
 struct Bearer;
 
