@@ -3,7 +3,8 @@
 # environment with pymavlink), checks the formatting, then the Rust suite
 # (the library's unit tests, the one integration-test binary tests/it that
 # drives the built binary and the fake autopilot, and the benches' smoke
-# runs) and the fake autopilot's own pytest suite.
+# runs), schemathesis against `serve`'s OpenAPI document, and the fake
+# autopilot's own pytest suite.
 #
 # `cargo clippy --all-targets -- -D warnings` is not run here: it needs its
 # own (check-mode) build of every dependency, which took longer than the
@@ -18,4 +19,7 @@ cargo fmt --all -- --check
 # --benches: the benches built in the test profile and run without --bench
 # (a smoke run each), sharing the tests' build.
 cargo test --tests --benches
+# schemathesis against the service's OpenAPI document (its own virtualenv in
+# target/; ~35 s to install on a fresh machine, ~12 s to run).
+scripts/api-check.sh
 sitl/.venv/bin/python -m pytest sitl -q

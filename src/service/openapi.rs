@@ -7,7 +7,7 @@ use utoipa::{Modify, OpenApi};
 use super::api::{plans, vehicles};
 use super::error::ErrorBody;
 use super::progress::JobProgress;
-use super::schema::AnyObject;
+use super::schema::{AnyObject, SseEvent};
 use super::store::{ActionRow, JobState};
 use super::vehicles::{Position, VehicleView};
 
@@ -36,7 +36,7 @@ impl Modify for Bearer {
         vehicles::mission_start, vehicles::mission_clear,
     ),
     components(schemas(
-        ErrorBody, JobState, JobProgress, ActionRow, Position, VehicleView, AnyObject,
+        ErrorBody, JobState, JobProgress, ActionRow, Position, VehicleView, AnyObject, SseEvent,
         plans::CreatePlan, plans::Created, plans::PlanSummary, plans::PlanList, plans::JobView,
         vehicles::VehicleList, vehicles::CreateUpload, vehicles::ActionId,
     )),

@@ -13,3 +13,15 @@ impl PartialSchema for AnyObject {
 }
 
 impl ToSchema for AnyObject {}
+
+/// One Server-Sent Event as the OpenAPI document describes a
+/// `text/event-stream` answer: its id, its name and its data (JSON text).
+#[derive(utoipa::ToSchema)]
+pub struct SseEvent {
+    /// The event id (`Last-Event-ID` replays after it).
+    pub id: String,
+    /// `progress` or `state` (a job); `telemetry`, `upload` or `mission` (a vehicle).
+    pub event: String,
+    /// The event's data, JSON text.
+    pub data: String,
+}

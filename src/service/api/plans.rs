@@ -23,7 +23,7 @@ use crate::service::error::{ApiError, ErrorBody};
 use crate::service::input::{from_json, from_toml, ParsedScenario};
 use crate::service::jobs::{Cancel, Submitted};
 use crate::service::progress::JobProgress;
-use crate::service::schema::AnyObject;
+use crate::service::schema::{AnyObject, SseEvent};
 use crate::service::sse::{job_events, last_event_id};
 use crate::service::state::AppState;
 use crate::service::store::{JobRow, JobState, NewJob};
@@ -267,7 +267,7 @@ pub async fn get_plan(
 #[utoipa::path(get, path = "/v1/plans/{id}/events", tag = "plans",
     params(("id" = String, Path, description = "job id"),
         ("Last-Event-ID" = Option<String>, Header, description = "replay after this event")),
-    responses((status = 200, description = "`event: progress` and `event: state`, each with an id", content_type = "text/event-stream", body = String),
+    responses((status = 200, description = "`event: progress` and `event: state`, each with an id", content_type = "text/event-stream", body = SseEvent),
         (status = 400, body = ErrorBody), (status = 401, body = ErrorBody), (status = 404, body = ErrorBody)),
     security(("bearer" = [])))]
 pub async fn plan_events(

@@ -14,6 +14,7 @@ use crate::mission::{build_mission, render, Autopilot, ExportFormat, Finish, Mis
 use crate::plan::Plan;
 use crate::service::clock::new_id;
 use crate::service::error::{ApiError, ErrorBody};
+use crate::service::schema::SseEvent;
 use crate::service::sse::{last_event_id, vehicle_events};
 use crate::service::state::AppState;
 use crate::service::store::{ActionRow, JobState};
@@ -93,7 +94,7 @@ pub async fn get_vehicle(
 #[utoipa::path(get, path = "/v1/vehicles/{name}/events", tag = "vehicles",
     params(("name" = String, Path, description = "the --vehicle name"),
         ("Last-Event-ID" = Option<String>, Header, description = "replay the kept events after this one")),
-    responses((status = 200, content_type = "text/event-stream", body = String), (status = 400, body = ErrorBody),
+    responses((status = 200, content_type = "text/event-stream", body = SseEvent), (status = 400, body = ErrorBody),
         (status = 401, body = ErrorBody), (status = 404, body = ErrorBody)),
     security(("bearer" = [])))]
 pub async fn vehicle_events_sse(
