@@ -73,11 +73,13 @@ impl Jobs {
             time_limit: cfg.time_limit,
         });
         let rx = Arc::new(Mutex::new(rx));
+        let cores = std::thread::available_parallelism().map_or(1, std::num::NonZeroUsize::get);
+        let threads = (cores / cfg.workers.max(1)).max(1);
         for i in 0..cfg.workers.max(1) {
             let (jobs, rx) = (jobs.clone(), rx.clone());
             std::thread::Builder::new()
                 .name(format!("plan-worker-{i}"))
-                .spawn(move || worker(&jobs, &rx))
+                .spawn(move || worker(&jobs, &rx, threads))
                 .map_err(|e| super::store::StoreError(format!("worker thread: {e}")))?;
         }
         for id in store.queued()? {
@@ -210,7 +212,14 @@ impl Jobs {
     }
 }
 
-fn worker(jobs: &Jobs, rx: &Mutex<Receiver<String>>) {
+/// One worker: its jobs run in a rayon pool of its own with its share of
+/// the cores (cores / workers, at least one thread), so that parallel parts
+/// of a solve never oversubscribe the machine when every worker is busy.
+fn worker(jobs: &Jobs, rx: &Mutex<Receiver<String>>, threads: usize) {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .thread_name(|i| format!("plan-pool-{i}"))
+        .build();
     loop {
         let next = match rx.lock() {
             Ok(r) => r.recv(),
@@ -219,7 +228,11 @@ fn worker(jobs: &Jobs, rx: &Mutex<Receiver<String>>) {
         let Ok(id) = next else {
             return; // the service is gone
         };
-        if let Err(e) = jobs.run(&id) {
+        let result = match &pool {
+            Ok(p) => p.install(|| jobs.run(&id)),
+            Err(_) => jobs.run(&id),
+        };
+        if let Err(e) = result {
             tracing::error!("job {id}: {e}");
         }
     }

@@ -644,6 +644,48 @@ fn upload_through_the_service_over_a_lossy_link_and_a_signed_one() {
         "verified"
     );
     assert_eq!(signed.stored_items().len(), n_items);
+    // Start, then clear: each outcome on the events stream, each recorded.
+    for (name, what, check) in [
+        ("signed", "start", "armed"),
+        ("lossy", "clear", "mission_count"),
+    ] {
+        let r = s
+            .req(
+                reqwest::Method::POST,
+                &format!("/v1/vehicles/signed/mission/{what}"),
+            )
+            .send()
+            .unwrap();
+        assert_eq!(r.status(), StatusCode::ACCEPTED);
+        let aid = r.json::<Value>().unwrap()["id"]
+            .as_str()
+            .unwrap()
+            .to_string();
+        let ev = vehicle_events_until(&s, name, Duration::from_secs(60), |e| {
+            e.event == "mission"
+                && e.data["id"] == json!(aid)
+                && ["done", "failed"].contains(&e.data["state"].as_str().unwrap_or(""))
+        });
+        let last = ev
+            .iter()
+            .rev()
+            .find(|e| e.data["id"] == json!(aid))
+            .unwrap();
+        assert_eq!(last.data["state"], "done", "{what}: {:?}", last.data);
+        let t0 = Instant::now();
+        let want = if what == "start" {
+            json!(true)
+        } else {
+            json!(0)
+        };
+        while s.get_json(&format!("/v1/vehicles/{name}"))[check] != want {
+            assert!(
+                t0.elapsed() < Duration::from_secs(10),
+                "{what}: {check} never {want}"
+            );
+            std::thread::sleep(Duration::from_millis(200));
+        }
+    }
     let list = s.get_json("/v1/vehicles");
     let unsigned = list["vehicles"]
         .as_array()

@@ -9,10 +9,12 @@ use rusqlite::{params, Connection, OptionalExtension};
 
 use super::{ActionRow, EventRow, JobRow, JobState, NewJob, Store, StoreError, StoreResult};
 
-/// The SQLite store. One connection behind a mutex: every call is a few
-/// short statements.
+/// The SQLite store: one connection for the writes and one for the reads
+/// (WAL lets a read go on while a write commits), each behind a mutex;
+/// every call is a few short statements.
 pub struct SqliteStore {
     conn: Mutex<Connection>,
+    reader: Mutex<Connection>,
 }
 
 const SCHEMA: &str = "
@@ -61,14 +63,25 @@ impl SqliteStore {
         conn.pragma_update(None, "synchronous", "NORMAL")?;
         conn.busy_timeout(std::time::Duration::from_secs(5))?;
         conn.execute_batch(SCHEMA)?;
+        let reader = Connection::open(path)?;
+        reader.busy_timeout(std::time::Duration::from_secs(5))?;
         Ok(SqliteStore {
             conn: Mutex::new(conn),
+            reader: Mutex::new(reader),
         })
     }
 
     fn with<T>(&self, f: impl FnOnce(&mut Connection) -> rusqlite::Result<T>) -> StoreResult<T> {
         let mut c = self
             .conn
+            .lock()
+            .map_err(|_| StoreError("the store's lock is poisoned".into()))?;
+        Ok(f(&mut c)?)
+    }
+
+    fn read<T>(&self, f: impl FnOnce(&mut Connection) -> rusqlite::Result<T>) -> StoreResult<T> {
+        let mut c = self
+            .reader
             .lock()
             .map_err(|_| StoreError("the store's lock is poisoned".into()))?;
         Ok(f(&mut c)?)
@@ -144,7 +157,7 @@ impl Store for SqliteStore {
     }
 
     fn job(&self, id: &str) -> StoreResult<Option<JobRow>> {
-        self.with(|c| {
+        self.read(|c| {
             c.query_row(
                 &format!("SELECT {JOB_COLUMNS} FROM jobs WHERE id = ?1"),
                 [id],
@@ -155,7 +168,7 @@ impl Store for SqliteStore {
     }
 
     fn job_by_key(&self, key: &str) -> StoreResult<Option<String>> {
-        self.with(|c| {
+        self.read(|c| {
             c.query_row(
                 "SELECT id FROM jobs WHERE idempotency_key = ?1",
                 [key],
@@ -166,7 +179,7 @@ impl Store for SqliteStore {
     }
 
     fn jobs(&self) -> StoreResult<Vec<JobRow>> {
-        self.with(|c| {
+        self.read(|c| {
             let mut st = c.prepare(&format!(
                 "SELECT {JOB_COLUMNS} FROM jobs ORDER BY created, rowid"
             ))?;
@@ -223,7 +236,7 @@ impl Store for SqliteStore {
     }
 
     fn events_after(&self, id: &str, after: u64) -> StoreResult<Vec<EventRow>> {
-        self.with(|c| {
+        self.read(|c| {
             let mut st = c.prepare(
                 "SELECT seq, kind, data FROM events WHERE job_id = ?1 AND seq > ?2 ORDER BY seq",
             )?;
@@ -239,7 +252,7 @@ impl Store for SqliteStore {
     }
 
     fn plan_json(&self, id: &str) -> StoreResult<Option<String>> {
-        self.with(|c| {
+        self.read(|c| {
             c.query_row("SELECT plan_json FROM jobs WHERE id = ?1", [id], |r| {
                 r.get::<_, Option<String>>(0)
             })
@@ -275,7 +288,7 @@ impl Store for SqliteStore {
     }
 
     fn queued(&self) -> StoreResult<Vec<String>> {
-        self.with(|c| {
+        self.read(|c| {
             let mut st =
                 c.prepare("SELECT id FROM jobs WHERE state = 'queued' ORDER BY created, rowid")?;
             let rows = st.query_map([], |r| r.get(0))?;
@@ -305,7 +318,7 @@ impl Store for SqliteStore {
     }
 
     fn action(&self, vehicle: &str, id: &str) -> StoreResult<Option<ActionRow>> {
-        self.with(|c| {
+        self.read(|c| {
             c.query_row(
                 "SELECT id, vehicle, kind, plan, content_hash, created, state, progress, error \
                  FROM actions WHERE id = ?1 AND vehicle = ?2",
