@@ -652,7 +652,7 @@ fn upload_through_the_service_over_a_lossy_link_and_a_signed_one() {
         let r = s
             .req(
                 reqwest::Method::POST,
-                &format!("/v1/vehicles/signed/mission/{what}"),
+                &format!("/v1/vehicles/{name}/mission/{what}"),
             )
             .send()
             .unwrap();
