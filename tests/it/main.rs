@@ -25,3 +25,4 @@ mod pinned;
 mod robustness;
 mod scenario_errors;
 mod scenario_fuzz;
+mod serve;

@@ -10,5 +10,6 @@ pub mod figures;
 pub mod fly;
 pub mod fly_track;
 pub mod plan;
+pub mod serve;
 pub mod upload;
 pub mod vehicle;
