@@ -284,7 +284,21 @@ pub struct LinkOpts {
     /// Resends without progress once items flow.
     #[arg(long, value_name = "N", default_value_t = 10)]
     pub item_retries: u32,
+    /// Seconds the whole link command may take (connection, transfers,
+    /// verification, commands; for `fly` until the mission started, not the
+    /// flight): past it the command ends with exit 4.
+    #[arg(long, value_name = "SECONDS", default_value_t = DEFAULT_DEADLINE_S)]
+    pub deadline: f64,
+    /// Fixed resend timeouts (--timeout-ms, --item-timeout-ms) instead of the
+    /// round-trip-adaptive ones.
+    #[arg(long)]
+    pub fixed_timeouts: bool,
 }
+
+/// The default `--deadline`: two minutes, far above what a 65-item upload with
+/// verification takes through 30 % loss each way (seconds), far below a
+/// vehicle that keeps a transfer alive by re-requesting just under the timeouts.
+pub const DEFAULT_DEADLINE_S: f64 = 120.0;
 
 impl LinkOpts {
     /// The defaults, for `url` (what `plan --upload URL` uses).
@@ -298,6 +312,8 @@ impl LinkOpts {
             item_timeout_ms: 250,
             count_retries: 5,
             item_retries: 10,
+            deadline: DEFAULT_DEADLINE_S,
+            fixed_timeouts: false,
         }
     }
 }

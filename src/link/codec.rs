@@ -4,7 +4,9 @@
 //! The `mavlink` crate stores command and frame as enums; a [`MissionItem`]
 //! holds their numbers. Encoding goes through the wire payload, so exactly the
 //! commands and frames the dialect (ardupilotmega, which includes common)
-//! knows are accepted.
+//! knows are accepted. Decoding an item the dialect cannot represent (a
+//! vehicle's own command 50000, frame 99) is done from the payload bytes by
+//! [`raw_item`], so a download keeps such items as raw numbers ([`RawItem`]).
 
 // The deprecated MISSION_ITEM is read on purpose (legacy vehicles).
 #![allow(deprecated)]
@@ -62,6 +64,81 @@ pub fn item_to_message(
             frame: item.frame,
             reason: e.to_string(),
         })
+}
+
+/// A mission item read straight from a `MISSION_ITEM_INT` / `MISSION_ITEM`
+/// payload, for items whose command, frame or mission type the dialect does
+/// not define (the `mavlink` crate refuses to decode those).
+#[derive(Debug, Clone, PartialEq)]
+pub struct RawItem {
+    /// The item, numbers as on the wire (x/y scaled to integers for `MISSION_ITEM`).
+    pub item: MissionItem,
+    /// The message's `target_system`.
+    pub target_system: u8,
+    /// The message's `target_component`.
+    pub target_component: u8,
+    /// Read from the legacy float `MISSION_ITEM`.
+    pub legacy: bool,
+}
+
+/// `MISSION_ITEM_INT`'s message id.
+pub const MISSION_ITEM_INT_ID: u32 = MISSION_ITEM_INT_DATA::ID;
+/// The legacy `MISSION_ITEM`'s message id.
+pub const MISSION_ITEM_ID: u32 = MISSION_ITEM_DATA::ID;
+
+/// The item in the payload of message `id` (`MISSION_ITEM_INT` or
+/// `MISSION_ITEM`, whose fields share their offsets), read without the
+/// dialect's enums; `None` for another message id. A MAVLink 2 payload may be
+/// truncated (trailing zero bytes are not sent): missing bytes are zeros;
+/// bytes beyond the message's length are ignored.
+pub fn raw_item(id: u32, payload: &[u8]) -> Option<RawItem> {
+    let legacy = match id {
+        MISSION_ITEM_INT_ID => false,
+        MISSION_ITEM_ID => true,
+        _ => return None,
+    };
+    let mut p = [0u8; MISSION_ITEM_INT_DATA::ENCODED_LEN];
+    let n = payload.len().min(p.len());
+    p[..n].copy_from_slice(&payload[..n]);
+    let f = |o: usize| f32::from_le_bytes([p[o], p[o + 1], p[o + 2], p[o + 3]]);
+    let i = |o: usize| i32::from_le_bytes([p[o], p[o + 1], p[o + 2], p[o + 3]]);
+    let frame = p[34];
+    let (x, y) = if legacy {
+        // The float frame scale of a frame the dialect does not know is 1.
+        let scale = float_scale_of(frame);
+        (scale_to_i32(f(16), scale), scale_to_i32(f(20), scale))
+    } else {
+        (i(16), i(20))
+    };
+    Some(RawItem {
+        item: MissionItem {
+            seq: u16::from_le_bytes([p[28], p[29]]),
+            frame,
+            command: u16::from_le_bytes([p[30], p[31]]),
+            current: p[35],
+            autocontinue: p[36],
+            param1: f(0),
+            param2: f(4),
+            param3: f(8),
+            param4: f(12),
+            x,
+            y,
+            z: f(24),
+            mission_type: p[37],
+        },
+        target_system: p[32],
+        target_component: p[33],
+        legacy,
+    })
+}
+
+/// [`int_scale`] of a frame number (1 for a frame the dialect does not know).
+fn float_scale_of(frame: u8) -> f64 {
+    // A waypoint (command 16) in `frame`: only the frame can fail to decode.
+    let mut p = [0u8; MISSION_ITEM_DATA::ENCODED_LEN];
+    p[30] = 16;
+    p[34] = frame;
+    MISSION_ITEM_DATA::deser(MavlinkVersion::V2, &p).map_or(1.0, |d| int_scale(d.frame))
 }
 
 /// `MissionItem` from a `MISSION_ITEM_INT`.
@@ -191,6 +268,46 @@ mod tests {
         let mut it = waypoint();
         it.frame = 200;
         assert!(item_to_message(&it, 1, 1).is_err());
+    }
+
+    #[test]
+    fn raw_item_keeps_what_the_dialect_does_not_know() {
+        // The payload of a waypoint, then command 50000 and frame 99 patched in
+        // (offsets 30..32 and 34): the crate refuses it, raw_item keeps it.
+        let it = waypoint();
+        let MavMessage::MISSION_ITEM_INT(d) = item_to_message(&it, 255, 190).unwrap() else {
+            panic!()
+        };
+        let mut p = [0u8; MISSION_ITEM_INT_DATA::ENCODED_LEN];
+        d.ser(MavlinkVersion::V2, &mut p);
+        p[30..32].copy_from_slice(&50_000u16.to_le_bytes());
+        p[34] = 99;
+        assert!(MISSION_ITEM_INT_DATA::deser(MavlinkVersion::V2, &p).is_err());
+        let r = raw_item(MISSION_ITEM_INT_ID, &p).unwrap();
+        assert_eq!((r.item.command, r.item.frame, r.item.seq), (50_000, 99, 4));
+        assert_eq!(
+            (r.target_system, r.target_component, r.legacy),
+            (255, 190, false)
+        );
+        let back = MissionItem {
+            command: it.command,
+            frame: it.frame,
+            ..r.item.clone()
+        };
+        assert!(back.same_as(&it), "every other field as sent: {:?}", r.item);
+        // Truncated payload (MAVLink 2 drops trailing zeros): zeros.
+        let r = raw_item(MISSION_ITEM_INT_ID, &p[..20]).unwrap();
+        assert_eq!((r.item.seq, r.item.command, r.item.z), (0, 0, 0.0));
+        assert_eq!(r.item.param1, 0.5);
+        // Legacy MISSION_ITEM: x/y floats; an unknown frame is unscaled.
+        let mut q = [0u8; MISSION_ITEM_DATA::ENCODED_LEN];
+        q[16..20].copy_from_slice(&47.5f32.to_le_bytes());
+        q[34] = 99;
+        let r = raw_item(MISSION_ITEM_ID, &q).unwrap();
+        assert_eq!((r.item.x, r.legacy), (48, true));
+        q[34] = MavFrame::MAV_FRAME_GLOBAL as u8;
+        assert_eq!(raw_item(MISSION_ITEM_ID, &q).unwrap().item.x, 475_000_000);
+        assert!(raw_item(0, &p).is_none());
     }
 
     #[test]

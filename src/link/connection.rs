@@ -24,7 +24,7 @@ use tokio::task::JoinHandle;
 use crate::link::address::LinkAddress;
 use crate::link::error::LinkError;
 use crate::link::hints::{no_heartbeat_hint, HeartbeatWait};
-use crate::link::receive::{receive_loop, Conn, Reception};
+use crate::link::receive::{receive_loop, Conn, Inbound, Reception};
 use crate::link::stats::{Counters, LinkStats};
 use crate::link::telemetry::{Heartbeats, Messages, Subscriber, VehicleFilter, VehicleInfo};
 use crate::mission::Autopilot;
@@ -119,7 +119,7 @@ impl Sender {
 pub struct Link {
     address: LinkAddress,
     sender: Arc<Sender>,
-    rx: Mutex<mpsc::Receiver<(MavHeader, MavMessage)>>,
+    rx: Mutex<mpsc::Receiver<(MavHeader, Inbound)>>,
     vehicle: VehicleInfo,
     counters: Arc<Counters>,
     heartbeats: Arc<Heartbeats>,
@@ -310,7 +310,7 @@ impl Link {
     }
 
     /// The queue of mission-protocol messages (one transfer at a time holds it).
-    pub(crate) fn mission_messages(&self) -> &Mutex<mpsc::Receiver<(MavHeader, MavMessage)>> {
+    pub(crate) fn mission_messages(&self) -> &Mutex<mpsc::Receiver<(MavHeader, Inbound)>> {
         &self.rx
     }
 

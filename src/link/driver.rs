@@ -4,12 +4,13 @@
 //! messages the reception task forwards and a clock tick, and turn its outcome
 //! into a report or a [`LinkError`].
 
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 use crate::link::connection::Link;
 use crate::link::error::LinkError;
 use crate::link::hints::{timeout_hint, TimeoutContext};
-use crate::link::operation::{Operation, Progress};
+use crate::link::operation::{Operation, Progress, ProgressEvent};
+use crate::link::receive::Inbound;
 use crate::link::transfer::{
     Clear, Download, Transfer, TransferConfig, TransferError, TransferStats, Upload,
 };
@@ -56,7 +57,9 @@ fn effective(link: &Link, cfg: &TransferConfig) -> TransferConfig {
     }
 }
 
-/// Runs one state machine over the link until it has an outcome.
+/// Runs one state machine over the link until it has an outcome: sleeps until
+/// the next message or the machine's next deadline (at most `tick_every`, so a
+/// closed link is noticed), reports progress and restarts.
 async fn run<T: Transfer>(
     link: &Link,
     mut machine: T,
@@ -71,19 +74,32 @@ async fn run<T: Transfer>(
     let mut rx = link.mission_messages().lock().await;
     // Leftovers of an earlier transfer must not be taken for answers.
     while rx.try_recv().is_ok() {}
-    let t0 = Instant::now();
+    let t0 = tokio::time::Instant::now();
     let mut out = machine.start(Duration::ZERO);
-    let mut tick = tokio::time::interval(tick_every);
-    tick.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Delay);
     let mut last = None;
+    let mut restarts = 0;
     loop {
         for m in &out {
             link.send(m).await?;
         }
         let (done, total) = machine.progress();
+        for r in machine.restarts().iter().skip(restarts) {
+            progress(Progress {
+                op,
+                done,
+                total,
+                event: ProgressEvent::Restarted(*r),
+            });
+        }
+        restarts = machine.restarts().len();
         if last != Some((done, total)) {
             last = Some((done, total));
-            progress(Progress { op, done, total });
+            progress(Progress {
+                op,
+                done,
+                total,
+                event: ProgressEvent::Items,
+            });
         }
         if let Some(result) = machine.take_outcome() {
             let stats = machine.stats();
@@ -96,12 +112,26 @@ async fn run<T: Transfer>(
                 Err(e) => Err(transfer_error(link, op, e, machine.heard_from_target())),
             };
         }
+        if machine.next_deadline().is_some_and(|d| d <= t0.elapsed()) {
+            // Due already (messages kept the select busy): the clock first.
+            out = machine.on_tick(t0.elapsed());
+            continue;
+        }
+        let wake = machine
+            .next_deadline()
+            .map_or(tick_every, |d| d.saturating_sub(t0.elapsed()))
+            .min(tick_every);
         out = tokio::select! {
             m = rx.recv() => match m {
-                Some((header, msg)) => machine.on_message(&header, &msg, t0.elapsed()),
+                Some((header, Inbound::Message(msg))) => {
+                    machine.on_message(&header, &msg, t0.elapsed())
+                }
+                Some((header, Inbound::RawItem(item))) => {
+                    machine.on_raw_item(&header, &item, t0.elapsed())
+                }
                 None => return Err(closed()),
             },
-            _ = tick.tick() => {
+            _ = tokio::time::sleep(wake) => {
                 if link.is_closed() && rx.is_empty() {
                     return Err(closed());
                 }

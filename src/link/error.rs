@@ -46,6 +46,17 @@ pub enum LinkError {
         /// What was under way.
         op: Operation,
     },
+    /// The whole link command ran past its `--deadline` (exit 4).
+    #[error(
+        "{command}: not finished within the deadline of {secs} s (--deadline bounds the whole \
+         link command: connection, transfers, verification, commands)"
+    )]
+    Deadline {
+        /// The command (`upload`, `download`, `clear`, `fly`…).
+        command: &'static str,
+        /// The deadline.
+        secs: f64,
+    },
     /// The vehicle stopped answering; retries exhausted (exit 4).
     #[error("{op} failed: {source}{hint}")]
     Timeout {
@@ -134,6 +145,7 @@ impl LinkError {
             | Self::NoHeartbeat { .. }
             | Self::Closed { .. }
             | Self::Timeout { .. }
+            | Self::Deadline { .. }
             | Self::CommandTimeout { .. }
             | Self::TelemetryLost { .. } => 4,
             Self::Rejected { .. }

@@ -9,7 +9,8 @@
 //!   our GCS heartbeat at 1 Hz and waits for the vehicle's; the transfer
 //!   functions ([`upload_mission`], [`download_mission`], [`clear_mission`],
 //!   [`upload_and_verify`]) run a machine, `select!`ing between the messages
-//!   the reception task forwards and a 50 ms tick.
+//!   the reception task forwards and the machine's next deadline (its
+//!   adaptive resend timeout; at most 50 ms apart).
 //!
 //! Files, upstream first: [`address`] (the parsed URL), [`operation`],
 //! [`codec`], [`transfer`], [`stats`], [`telemetry`] (the vehicle's
@@ -42,11 +43,12 @@ pub use driver::{
     upload_mission_with_progress, DownloadReport, UploadReport, TICK,
 };
 pub use error::LinkError;
-pub use operation::{Operation, Progress};
+pub use operation::{Operation, Progress, ProgressEvent};
 pub use stats::LinkStats;
 pub use telemetry::{flavor_of, Messages, VehicleInfo};
 pub use transfer::{
-    Clear, Download, Transfer, TransferConfig, TransferError, TransferStats, Upload, Waiting,
+    Clear, Download, RawItem, Restart, Transfer, TransferConfig, TransferError, TransferStats,
+    Upload, Waiting,
 };
 pub use verify::{
     compare_missions, first_difference, upload_and_verify, upload_and_verify_with_progress,

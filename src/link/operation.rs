@@ -3,6 +3,8 @@
 
 use std::fmt;
 
+pub use crate::link::transfer::Restart;
+
 /// Which operation a progress report or an error is about.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum Operation {
@@ -30,9 +32,9 @@ impl fmt::Display for Operation {
     }
 }
 
-/// A progress report: `done` of `total` items (requested by the vehicle during an
-/// upload, received during a download).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+/// A progress report: `done` of `total` items (sent to the vehicle during an
+/// upload, received during a download), and what just happened.
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Progress {
     /// The operation under way.
     pub op: Operation,
@@ -40,4 +42,16 @@ pub struct Progress {
     pub done: usize,
     /// Items in the mission.
     pub total: usize,
+    /// What this report is about.
+    pub event: ProgressEvent,
+}
+
+/// What a [`Progress`] report is about.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum ProgressEvent {
+    /// More items done (or the transfer opened).
+    Items,
+    /// The vehicle ended the transfer (its own timeouts ran out) and the whole
+    /// transfer was opened again.
+    Restarted(Restart),
 }

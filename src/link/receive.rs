@@ -23,6 +23,7 @@ use mavlink::{
 };
 use tokio::sync::{mpsc, watch};
 
+use crate::link::codec::{raw_item, RawItem};
 use crate::link::stats::{bump, Counters};
 use crate::link::telemetry::{Heartbeats, Subscriber};
 
@@ -38,13 +39,23 @@ pub(crate) struct Reception {
     /// Counters shared with the link.
     pub(crate) counters: Arc<Counters>,
     /// Mission-protocol messages, to the transfer under way.
-    pub(crate) mission: mpsc::Sender<(MavHeader, MavMessage)>,
+    pub(crate) mission: mpsc::Sender<(MavHeader, Inbound)>,
     /// Heartbeat tracking shared with the link.
     pub(crate) heartbeats: Arc<Heartbeats>,
     /// The telemetry subscriber shared with the link.
     pub(crate) telemetry: Arc<Subscriber>,
     /// Set when the socket ends (TCP peer closed).
     pub(crate) closed: watch::Sender<bool>,
+}
+
+/// What the reception task hands to a transfer.
+#[derive(Debug, Clone)]
+pub(crate) enum Inbound {
+    /// A decoded mission-protocol message.
+    Message(MavMessage),
+    /// A mission item the dialect cannot decode (unknown command, frame or
+    /// mission type), as raw numbers.
+    RawItem(RawItem),
 }
 
 /// Offset of `MISSION_ACK`'s `type` byte in its payload (after the target
@@ -70,18 +81,33 @@ pub(crate) async fn receive_loop(ctx: Reception) {
         if !passes_signing(&ctx, &raw, signed) {
             continue;
         }
-        let msg = match decode(&raw) {
-            Ok(m) => m,
-            Err(e) => {
-                bump(&ctx.counters.undecodable);
-                tracing::debug!("undecodable frame (msg id {}): {e}", raw.message_id());
-                continue;
-            }
-        };
         let header = MavHeader {
             system_id: raw.system_id(),
             component_id: raw.component_id(),
             sequence: raw.sequence(),
+        };
+        let msg = match decode(&raw) {
+            Ok(m) => m,
+            Err(e) => {
+                bump(&ctx.counters.undecodable);
+                match raw_item(raw.message_id(), raw.payload()) {
+                    Some(item) => {
+                        tracing::debug!(
+                            "mission item {} with command {} / frame {} / mission type {} \
+                             outside the dialect ({e}): passed on as raw numbers",
+                            item.item.seq,
+                            item.item.command,
+                            item.item.frame,
+                            item.item.mission_type
+                        );
+                        to_transfer(&ctx, header, Inbound::RawItem(item));
+                    }
+                    None => {
+                        tracing::debug!("undecodable frame (msg id {}): {e}", raw.message_id())
+                    }
+                }
+                continue;
+            }
         };
         dispatch(&ctx, header, msg, signed);
     }
@@ -143,11 +169,17 @@ fn dispatch(ctx: &Reception, header: MavHeader, msg: MavMessage, signed: bool) {
             .on_heartbeat(&header, hb, signed, &ctx.counters);
     }
     if is_mission_message(&msg) {
-        bump(&ctx.counters.mission_messages);
-        if ctx.mission.try_send((header, msg)).is_err() {
-            bump(&ctx.counters.queue_overflow);
-        }
+        to_transfer(ctx, header, Inbound::Message(msg));
     } else if !ctx.telemetry.forward(header, msg) {
+        bump(&ctx.counters.queue_overflow);
+    }
+}
+
+/// Queues a mission-protocol message for the transfer (a full queue drops it
+/// and counts it).
+fn to_transfer(ctx: &Reception, header: MavHeader, inbound: Inbound) {
+    bump(&ctx.counters.mission_messages);
+    if ctx.mission.try_send((header, inbound)).is_err() {
         bump(&ctx.counters.queue_overflow);
     }
 }
@@ -314,7 +346,8 @@ mod tests {
 
         /// Random byte strings through the decoder into an upload: never a
         /// panic, and success only after an ACCEPTED MISSION_ACK from the
-        /// vehicle once every item was requested.
+        /// vehicle once every item was sent (requested, or probed ahead after
+        /// a first request).
         #[test]
         fn random_frames_never_fake_an_upload(
             frames in prop::collection::vec(
@@ -329,6 +362,8 @@ mod tests {
             let mut now = Duration::ZERO;
             up.start(now);
             let mut requested = vec![false; usize::from(n)];
+            // Items the upload sent (answers and, adaptive, probes ahead).
+            let mut sent = vec![false; usize::from(n)];
             for (id, payload, from_vehicle, dt) in frames {
                 now += Duration::from_millis(dt);
                 let raw = frame(id, &payload, if from_vehicle { 1 } else { 7 });
@@ -347,14 +382,20 @@ mod tests {
                     }
                     _ => {}
                 }
-                up.on_message(&h, &msg, now);
-                up.on_tick(now);
+                let mut out = up.on_message(&h, &msg, now);
+                out.extend(up.on_tick(now));
+                for m in &out {
+                    if let MavMessage::MISSION_ITEM_INT(d) = m {
+                        sent[usize::from(d.seq)] = true;
+                    }
+                }
                 if !before {
                     if let Some(Ok(())) = up.outcome() {
                         let accepted = matches!(&msg, MavMessage::MISSION_ACK(a)
                             if a.mavtype == MavMissionResult::MAV_MISSION_ACCEPTED);
                         prop_assert!(from_vehicle && accepted, "success without the vehicle's ACCEPTED ack: {:?}", msg);
-                        prop_assert!(requested.iter().all(|&r| r), "success before every item was requested");
+                        prop_assert!(sent.iter().all(|&r| r), "success before every item was sent");
+                        prop_assert!(requested.iter().any(|&r| r), "success without any request");
                     }
                 }
             }

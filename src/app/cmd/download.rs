@@ -8,7 +8,7 @@
 //! are written as JSON `null`, which the reader does not take back (a known
 //! limit).
 
-use super::vehicle::{block_on, link_config, transfer_config};
+use super::vehicle::{block_on, link_config, transfer_config, Deadline};
 use crate::app::args::DownloadArgs;
 use crate::app::error::AppError;
 use crate::app::progress::TransferBars;
@@ -20,7 +20,8 @@ use crate::util::write_atomic;
 /// Runs `download`.
 pub fn run(a: &DownloadArgs, quiet: bool) -> Result<(), AppError> {
     let cfg = transfer_config(&a.link)?;
-    block_on(async {
+    let deadline = Deadline::start(&a.link, "download")?;
+    block_on(deadline.run(async {
         let l = Link::connect(link_config(&a.link, a.autopilot)?).await?;
         let flavor = a.autopilot.or(l.vehicle().flavor);
         let mut bars = TransferBars::new(quiet);
@@ -44,7 +45,7 @@ pub fn run(a: &DownloadArgs, quiet: bool) -> Result<(), AppError> {
             );
         }
         Ok(())
-    })?
+    }))?
 }
 
 /// The `isac-mission/1` document of a downloaded mission.

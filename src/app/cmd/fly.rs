@@ -39,7 +39,7 @@ use mavlink::dialects::ardupilotmega::{MavCmd, MavMessage, MissionState};
 use mavlink::MavHeader;
 
 use super::upload::send_mission;
-use super::vehicle::{block_on, link_config, transfer_config, vehicle_autopilot};
+use super::vehicle::{block_on, link_config, transfer_config, vehicle_autopilot, Deadline};
 use crate::app::args::FlyArgs;
 use crate::app::error::AppError;
 use crate::app::progress::flight_bar;
@@ -230,7 +230,11 @@ async fn fly(
     csv: csv::Writer<File>,
     quiet: bool,
 ) -> Result<(Stop, Recorder, Mission), AppError> {
-    let l = Link::connect(link_config(&a.link, a.autopilot)?).await?;
+    // --deadline bounds the link part: up to the mission start, not the flight.
+    let deadline = Deadline::start(&a.link, "fly")?;
+    let l = deadline
+        .run(async { Ok(Link::connect(link_config(&a.link, a.autopilot)?).await?) })
+        .await?;
     let autopilot = match a.autopilot {
         Some(ap) => ap,
         None => vehicle_autopilot(l.vehicle())?,
@@ -241,7 +245,9 @@ async fn fly(
         build_mission(plan, &mission_options(a, autopilot))?
     };
     let mut rx = l.subscribe();
-    send_mission(&l, &mission, cfg, true, quiet).await?;
+    deadline
+        .run(send_mission(&l, &mission, cfg, true, quiet))
+        .await?;
     let items = mission.items.len();
     let mut rec = Recorder {
         origin: plan.origin.clone(),
@@ -262,7 +268,9 @@ async fn fly(
         items,
     };
     rec.csv.write_record(TRACK_HEADER).map_err(|e| rec.io(e))?;
-    start_mission(&l, &mut rx, l.vehicle().flavor).await?;
+    deadline
+        .run(async { Ok(start_mission(&l, &mut rx, l.vehicle().flavor).await?) })
+        .await?;
     if !quiet {
         println!(
             "mission started: recording the track to {}",

@@ -9,7 +9,7 @@
 
 use std::path::Path;
 
-use super::vehicle::{block_on, link_config, transfer_config, vehicle_autopilot};
+use super::vehicle::{block_on, link_config, transfer_config, vehicle_autopilot, Deadline};
 use crate::app::args::{LinkOpts, UploadArgs};
 use crate::app::error::AppError;
 use crate::app::progress::TransferBars;
@@ -28,6 +28,7 @@ use crate::util::read_to_string;
 /// Runs `upload`: every check of the input before any network traffic.
 pub fn run(a: &UploadArgs, quiet: bool) -> Result<(), AppError> {
     let cfg = transfer_config(&a.link)?;
+    let deadline = Deadline::start(&a.link, "upload")?;
     let fixed = match a.autopilot {
         Some(ap) => Some(ap),
         None => file_autopilot(&a.plan)?,
@@ -39,14 +40,14 @@ pub fn run(a: &UploadArgs, quiet: bool) -> Result<(), AppError> {
             None
         }
     };
-    block_on(async {
+    block_on(deadline.run(async {
         let l = Link::connect(link_config(&a.link, fixed)?).await?;
         let mission = match pre {
             Some(m) => m,
             None => load_mission(&a.plan, &options(vehicle_autopilot(l.vehicle())?, a.finish))?,
         };
         send_mission(&l, &mission, &cfg, !a.no_verify, quiet).await
-    })?
+    }))?
 }
 
 /// `plan ... --upload URL`: uploads and verifies `plan` with default link settings.
@@ -58,11 +59,12 @@ pub fn upload_plan(
 ) -> Result<(), AppError> {
     let opts = LinkOpts::with_address(address.clone());
     let cfg = transfer_config(&opts)?;
+    let deadline = Deadline::start(&opts, "plan --upload")?;
     let mission = build_mission(plan, &MissionOptions::for_autopilot(autopilot))?;
-    block_on(async {
+    block_on(deadline.run(async {
         let l = Link::connect(link_config(&opts, Some(autopilot))?).await?;
         send_mission(&l, &mission, &cfg, true, quiet).await
-    })?
+    }))?
 }
 
 fn options(autopilot: Autopilot, finish: Finish) -> MissionOptions {

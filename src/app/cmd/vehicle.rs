@@ -15,7 +15,7 @@ use std::time::Duration;
 
 use crate::app::args::LinkOpts;
 use crate::app::error::AppError;
-use crate::link::{LinkConfig, TransferConfig, VehicleInfo};
+use crate::link::{LinkConfig, LinkError, TransferConfig, VehicleInfo};
 use crate::mission::Autopilot;
 use crate::util::read;
 
@@ -31,8 +31,48 @@ pub fn transfer_config(opts: &LinkOpts) -> Result<TransferConfig, AppError> {
         item_timeout: Duration::from_millis(opts.item_timeout_ms),
         count_retries: opts.count_retries,
         item_retries: opts.item_retries,
+        adaptive: !opts.fixed_timeouts,
         ..TransferConfig::default()
     })
+}
+
+/// The end of a link command's `--deadline`, counted from its creation.
+#[derive(Debug, Clone, Copy)]
+pub struct Deadline {
+    command: &'static str,
+    secs: f64,
+    at: tokio::time::Instant,
+}
+
+impl Deadline {
+    /// `opts.deadline` seconds from now for `command`, checked (bad input, exit 2).
+    pub fn start(opts: &LinkOpts, command: &'static str) -> Result<Deadline, AppError> {
+        let secs = opts.deadline;
+        if !secs.is_finite() || secs <= 0.0 || secs > 86_400.0 {
+            return Err(AppError::bad_input(format!(
+                "--deadline {secs}: must be a number of seconds in (0, 86400]"
+            )));
+        }
+        Ok(Deadline {
+            command,
+            secs,
+            at: tokio::time::Instant::now() + Duration::from_secs_f64(secs),
+        })
+    }
+
+    /// Runs `f` until the deadline; past it, [`LinkError::Deadline`] (exit 4).
+    pub async fn run<T>(
+        &self,
+        f: impl Future<Output = Result<T, AppError>>,
+    ) -> Result<T, AppError> {
+        match tokio::time::timeout_at(self.at, f).await {
+            Ok(r) => r,
+            Err(_) => Err(AppError::Link(LinkError::Deadline {
+                command: self.command,
+                secs: self.secs,
+            })),
+        }
+    }
 }
 
 /// The link config of `opts` (reads the signing key file); `autopilot` is
@@ -117,5 +157,31 @@ mod tests {
         assert_eq!(link_config(&o, None).unwrap_err().exit_code(), 2);
         o.timeout_ms = 0;
         assert_eq!(transfer_config(&o).unwrap_err().exit_code(), 2);
+        for bad in [0.0, -1.0, f64::INFINITY, 1e9] {
+            o.deadline = bad;
+            assert_eq!(Deadline::start(&o, "upload").unwrap_err().exit_code(), 2);
+        }
+    }
+
+    #[test]
+    fn deadline_ends_a_command_with_exit_4() {
+        // 50 ms deadline, a future that never finishes: Deadline, exit 4,
+        // naming the command and the seconds.
+        let mut o = LinkOpts::with_address("udpout:127.0.0.1:14550".parse().unwrap());
+        o.deadline = 0.05;
+        let d = Deadline::start(&o, "download").unwrap();
+        let e = block_on(d.run(std::future::pending::<Result<(), AppError>>()))
+            .unwrap()
+            .unwrap_err();
+        assert_eq!(e.exit_code(), 4);
+        assert!(
+            e.to_string()
+                .starts_with("download: not finished within the deadline of 0.05 s"),
+            "{e}"
+        );
+        // Finishing in time passes the result through.
+        o.deadline = 10.0;
+        let d = Deadline::start(&o, "clear").unwrap();
+        assert_eq!(block_on(d.run(async { Ok(7) })).unwrap().unwrap(), 7);
     }
 }

@@ -5,7 +5,7 @@
 
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
-use crate::link::{Operation, Progress};
+use crate::link::{Operation, Progress, ProgressEvent};
 use crate::observe::{CancelToken, Observer};
 
 /// The figures sweep: a bar of plans made (hidden when quiet); as the jobs'
@@ -88,6 +88,11 @@ impl TransferBars {
             self.current = Some((p.op, bar));
         }
         if let Some((_, bar)) = &self.current {
+            if let ProgressEvent::Restarted(r) = p.event {
+                if !self.quiet {
+                    bar.suspend(|| eprintln!("{}: {r}", p.op));
+                }
+            }
             bar.set_length(p.total as u64);
             bar.set_position(p.done as u64);
         }

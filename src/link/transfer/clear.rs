@@ -120,4 +120,9 @@ impl Transfer for Clear {
     fn heard_from_target(&self) -> bool {
         self.core.heard
     }
+
+    fn next_deadline(&self) -> Option<Duration> {
+        (self.started && self.outcome.is_none())
+            .then(|| self.core.next_event(self.core.cfg.count_retries))
+    }
 }

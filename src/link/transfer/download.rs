@@ -13,7 +13,10 @@ use mavlink::dialects::ardupilotmega::{
 use mavlink::MavHeader;
 
 use super::timer::TickAction;
-use super::{msg_name, Core, Transfer, TransferConfig, TransferError, TransferStats, Waiting};
+use super::{
+    msg_name, restartable, Core, RawItem, Restart, Transfer, TransferConfig, TransferError,
+    TransferStats, Waiting,
+};
 use crate::link::codec::{item_from_float, item_from_int};
 use crate::mission::MissionItem;
 
@@ -35,6 +38,9 @@ pub struct Download {
     received: usize,
     /// The missing item currently requested.
     current: u16,
+    /// Karn's rule: the answer awaited for a round-trip sample (`None`: the
+    /// count) and when its request left, sent once only.
+    sample: Option<(Option<u16>, Duration)>,
     outcome: Option<Result<Vec<MissionItem>, TransferError>>,
 }
 
@@ -48,6 +54,7 @@ impl Download {
             count: 0,
             received: 0,
             current: 0,
+            sample: None,
             outcome: None,
         }
     }
@@ -94,10 +101,40 @@ impl Download {
         self.core.out(vec![ack])
     }
 
+    /// Takes a round-trip sample when `answer` is the one awaited.
+    fn sampled(&mut self, answer: Option<u16>, now: Duration) {
+        if let Some((awaited, sent_at)) = self.sample {
+            if awaited == answer {
+                self.sample = None;
+                self.core.rtt_sample(now.saturating_sub(sent_at));
+            }
+        }
+    }
+
+    /// The first request for item `seq` (a clean exchange, for Karn's rule).
+    fn request_first(&mut self, seq: u16, now: Duration) -> Vec<MavMessage> {
+        self.current = seq;
+        self.sample = Some((Some(seq), now));
+        let msg = self.request_message(seq);
+        self.core.out(vec![msg])
+    }
+
+    /// (Re)opens the download at `now`: `MISSION_REQUEST_LIST`.
+    fn open(&mut self, now: Duration) -> Vec<MavMessage> {
+        self.phase = DownloadPhase::Listing;
+        self.items.clear();
+        (self.count, self.received, self.current) = (0, 0, 0);
+        self.sample = Some((None, now));
+        self.core.progress(now, self.core.cfg.timeout);
+        let msg = self.list_message();
+        self.core.out(vec![msg])
+    }
+
     fn on_count(&mut self, d: &MISSION_COUNT_DATA, now: Duration) -> Vec<MavMessage> {
         if !self.core.relevant(d.target_system, d.mission_type) {
             return Vec::new();
         }
+        self.sampled(None, now);
         match self.phase {
             DownloadPhase::Listing => {}
             DownloadPhase::Items
@@ -122,8 +159,7 @@ impl Download {
         }
         self.phase = DownloadPhase::Items;
         self.core.progress(now, self.core.cfg.item_timeout);
-        let msg = self.request_message(0);
-        self.core.out(vec![msg])
+        self.request_first(0, now)
     }
 
     fn on_item(
@@ -137,6 +173,43 @@ impl Download {
         if !self.core.relevant(target_system, mission_type) {
             return Vec::new();
         }
+        self.on_relevant_item(item, legacy, now)
+    }
+
+    /// An item the dialect cannot decode: kept as raw numbers when it is a
+    /// flight-mission item for us.
+    fn on_raw(&mut self, raw: &RawItem, now: Duration) -> Vec<MavMessage> {
+        if raw.item.mission_type != MavMissionType::MAV_MISSION_TYPE_MISSION as u8 {
+            self.core.stats.ignored += 1;
+            return Vec::new();
+        }
+        let mission = MavMissionType::MAV_MISSION_TYPE_MISSION;
+        if !self.core.relevant(raw.target_system, mission) {
+            return Vec::new();
+        }
+        if self.phase == DownloadPhase::Items
+            && self
+                .items
+                .get(usize::from(raw.item.seq))
+                .is_some_and(Option::is_none)
+        {
+            self.core.stats.unknown_items += 1;
+            tracing::debug!(
+                "download: item {} has command {} / frame {}, unknown to the dialect: kept as numbers",
+                raw.item.seq,
+                raw.item.command,
+                raw.item.frame
+            );
+        }
+        self.on_relevant_item(raw.item.clone(), raw.legacy, now)
+    }
+
+    fn on_relevant_item(
+        &mut self,
+        item: MissionItem,
+        legacy: bool,
+        now: Duration,
+    ) -> Vec<MavMessage> {
         if self.phase != DownloadPhase::Items {
             self.core.stats.ignored += 1;
             return Vec::new();
@@ -157,6 +230,7 @@ impl Download {
             self.core.stats.duplicates += 1;
             return Vec::new();
         }
+        self.sampled(Some(item.seq), now);
         self.items[seq] = Some(item);
         self.received += 1;
         self.core.progress(now, self.core.cfg.item_timeout);
@@ -170,12 +244,10 @@ impl Download {
         let next = self
             .next_missing(usize::from(self.current) + 1)
             .unwrap_or(0);
-        self.current = next as u16;
-        let msg = self.request_message(self.current);
-        self.core.out(vec![msg])
+        self.request_first(next as u16, now)
     }
 
-    fn on_ack(&mut self, d: &MISSION_ACK_DATA) -> Vec<MavMessage> {
+    fn on_ack(&mut self, d: &MISSION_ACK_DATA, now: Duration) -> Vec<MavMessage> {
         if !self.core.relevant(d.target_system, d.mission_type) {
             return Vec::new();
         }
@@ -183,6 +255,12 @@ impl Download {
             MavMissionResult::MAV_MISSION_ACCEPTED
             | MavMissionResult::MAV_MISSION_INVALID_SEQUENCE => {
                 self.core.stats.stray_acks += 1;
+            }
+            result
+                if restartable(result, self.phase == DownloadPhase::Items)
+                    && self.core.try_restart(result, self.received) =>
+            {
+                return self.open(now);
             }
             result => self.fail(TransferError::Rejected { result }),
         }
@@ -197,10 +275,7 @@ impl Transfer for Download {
         if self.phase != DownloadPhase::NotStarted {
             return Vec::new();
         }
-        self.phase = DownloadPhase::Listing;
-        self.core.progress(now, self.core.cfg.timeout);
-        let msg = self.list_message();
-        self.core.out(vec![msg])
+        self.open(now)
     }
 
     fn on_message(
@@ -238,7 +313,7 @@ impl Transfer for Download {
                 true,
                 now,
             ),
-            MavMessage::MISSION_ACK(d) => self.on_ack(d),
+            MavMessage::MISSION_ACK(d) => self.on_ack(d, now),
             _ => Vec::new(),
         }
     }
@@ -252,6 +327,7 @@ impl Transfer for Download {
         match self.core.tick(now, interval, retries) {
             TickAction::Nothing => Vec::new(),
             TickAction::Resend => {
+                self.sample = None;
                 let msg = if self.phase == DownloadPhase::Listing {
                     self.list_message()
                 } else {
@@ -294,5 +370,26 @@ impl Transfer for Download {
 
     fn heard_from_target(&self) -> bool {
         self.core.heard
+    }
+
+    fn on_raw_item(&mut self, header: &MavHeader, raw: &RawItem, now: Duration) -> Vec<MavMessage> {
+        if matches!(self.phase, DownloadPhase::NotStarted | DownloadPhase::Done)
+            || !self.core.is_from_target(header)
+        {
+            return Vec::new();
+        }
+        self.on_raw(raw, now)
+    }
+
+    fn next_deadline(&self) -> Option<Duration> {
+        match self.phase {
+            DownloadPhase::Listing => Some(self.core.next_event(self.core.cfg.count_retries)),
+            DownloadPhase::Items => Some(self.core.next_event(self.core.cfg.item_retries)),
+            DownloadPhase::NotStarted | DownloadPhase::Done => None,
+        }
+    }
+
+    fn restarts(&self) -> &[Restart] {
+        &self.core.restarts
     }
 }

@@ -15,13 +15,30 @@
 //!   `MISSION_REQUEST_INT` → we send `MISSION_ACK(ACCEPTED)`;
 //! - clear: `MISSION_CLEAR_ALL` → `MISSION_ACK`.
 //!
-//! Timing (see [`TransferConfig`]): after `timeout` (default 1500 ms, the spec's
-//! recommendation) without an answer the last message is sent again; a transfer
-//! gives up when it made no progress for `timeout × (retries + 1)`, with
-//! `count_retries` (5) while the transfer is being opened and `item_retries` (10)
-//! once items flow. During a download a missing item is re-requested sooner,
-//! after `item_timeout` (250 ms, the spec's item timeout), without shortening
-//! that patience.
+//! Timing (see [`TransferConfig`]): a transfer gives up when it made no
+//! progress for `timeout × (retries + 1)` (`timeout` default 1500 ms, the
+//! spec's recommendation), with `count_retries` (5) while the transfer is being
+//! opened and `item_retries` (10) once items flow. Within that window the last
+//! message is sent again after the resend timeout: by default (`adaptive`) the
+//! timeout measured from the round trips (`timer.rs`: RFC 6298's SRTT/RTTVAR,
+//! RTO = SRTT + 4·RTTVAR in `[rto_floor, timeout]`, Karn's rule), so that a lost
+//! datagram costs a round trip rather than seconds; with `adaptive = false`
+//! the fixed `timeout` (and `item_timeout`, 250 ms, for a missing item of a
+//! download) as the spec describes.
+//!
+//! Adaptive uploads also *probe ahead*: when the request after item `k` does
+//! not come within the RTO, item `k` is sent again together with the next
+//! item not yet sent. The vehicle either lost item `k` (it takes the resend), or
+//! it has `k` and its request was lost (it takes the next item as the one it
+//! expects), or it expects an earlier one (and re-requests that one at once,
+//! as ArduPilot and PX4 do for an out-of-sequence item); a lost request then
+//! costs a round trip instead of the vehicle's own 1.5 s re-request timer.
+//!
+//! Restarts: when the vehicle ends a transfer with `MISSION_ACK`
+//! `MAV_MISSION_OPERATION_CANCELLED` (or `MAV_MISSION_ERROR` once items flow)
+//! — its own timeouts ran out — the whole transfer is opened again, at most
+//! `max_restarts` (3) times; each restart is reported ([`Transfer::restarts`],
+//! [`Restart`]).
 //!
 //! Only messages from the target system/component, with `mission_type` 0
 //! (`MAV_MISSION_TYPE_MISSION`) and addressed to us (or broadcast) count;
@@ -51,11 +68,13 @@ pub use clear::Clear;
 pub use download::Download;
 pub use upload::Upload;
 
-use timer::{RetryTimer, TickAction};
+pub use crate::link::codec::RawItem;
+use timer::{RetryTimer, Rto, TickAction};
 
 /// Timeouts and retries of a mission transfer.
 ///
-/// Defaults: `timeout` 1500 ms and `count_retries` 5 (the mission spec's
+/// Defaults: adaptive resend timeouts (RTO floor 50 ms, ceiling `timeout`),
+/// at most 3 restarts, and `timeout` 1500 ms and `count_retries` 5 (the mission spec's
 /// recommendation, and QGroundControl's passive wait with its retry count), and
 /// `item_retries` 10 once items flow — a long mission over a lossy radio loses
 /// the same item several times in a row far more often than a short one, and
@@ -79,6 +98,16 @@ pub struct TransferConfig {
     /// Our own system id: messages addressed to another system are ignored
     /// (`target_system` 0, broadcast, is accepted).
     pub own_system: u8,
+    /// Resend after the measured round-trip timeout (and probe ahead during
+    /// uploads) instead of the fixed `timeout` / `item_timeout`.
+    pub adaptive: bool,
+    /// The lowest adaptive resend timeout.
+    pub rto_floor: Duration,
+    /// A round trip measured earlier on the same link (e.g. by the upload before
+    /// a verification download): the estimator starts from it.
+    pub rtt_hint: Option<Duration>,
+    /// Whole-transfer restarts when the vehicle cancels or errors mid-transfer.
+    pub max_restarts: u32,
 }
 
 impl Default for TransferConfig {
@@ -89,6 +118,10 @@ impl Default for TransferConfig {
             count_retries: 5,
             item_retries: 10,
             own_system: 255,
+            adaptive: true,
+            rto_floor: Duration::from_millis(50),
+            rtt_hint: None,
+            max_restarts: 3,
         }
     }
 }
@@ -97,6 +130,38 @@ impl TransferConfig {
     /// How long a phase may go without progress: `timeout × (retries + 1)`.
     fn patience(&self, retries: u32) -> Duration {
         self.timeout.saturating_mul(retries.saturating_add(1))
+    }
+
+    /// The spec's fixed timings (no RTT estimate, no probing ahead), as
+    /// before adaptive timeouts.
+    pub fn fixed() -> Self {
+        Self {
+            adaptive: false,
+            ..Self::default()
+        }
+    }
+}
+
+/// A whole-transfer restart after the vehicle ended the transfer.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Restart {
+    /// 1 for the first restart.
+    pub attempt: u32,
+    /// The most restarts allowed.
+    pub max: u32,
+    /// The vehicle's `MISSION_ACK` result that ended the previous attempt.
+    pub cause: MavMissionResult,
+    /// Items done when the previous attempt ended.
+    pub done: usize,
+}
+
+impl fmt::Display for Restart {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(
+            f,
+            "the vehicle ended the transfer after {} item(s) with MISSION_ACK {:?}: restart {} of {}",
+            self.done, self.cause, self.attempt, self.max
+        )
     }
 }
 
@@ -224,6 +289,16 @@ pub struct TransferStats {
     pub legacy: u32,
     /// Messages ignored (other sender, other mission type, not addressed to us…).
     pub ignored: u32,
+    /// Upload: items sent ahead of a request (probing after a lost request).
+    pub probes: u32,
+    /// Round-trip samples taken (Karn's rule: none from resent requests).
+    pub rtt_samples: u32,
+    /// The smoothed round trip at the end, once measured.
+    pub srtt: Option<Duration>,
+    /// Whole-transfer restarts after the vehicle cancelled or errored.
+    pub restarts: u32,
+    /// Items whose command or frame the dialect does not know (kept as raw numbers).
+    pub unknown_items: u32,
 }
 
 /// The interface shared by the three machines, for a generic driver.
@@ -251,6 +326,22 @@ pub trait Transfer {
     fn stats(&self) -> TransferStats;
     /// Whether any mission-protocol message from the target arrived.
     fn heard_from_target(&self) -> bool;
+    /// Feed one `MISSION_ITEM_INT` / `MISSION_ITEM` that the dialect cannot
+    /// decode (unknown command, frame or mission type), as raw numbers; only a
+    /// download takes it.
+    fn on_raw_item(&mut self, header: &MavHeader, raw: &RawItem, now: Duration) -> Vec<MavMessage> {
+        let _ = (header, raw, now);
+        Vec::new()
+    }
+    /// When the next resend or give-up is due (a driver may sleep until then);
+    /// `None` when nothing is pending.
+    fn next_deadline(&self) -> Option<Duration> {
+        None
+    }
+    /// The restarts so far, the latest last.
+    fn restarts(&self) -> &[Restart] {
+        &[]
+    }
 }
 
 /// `MISSION_ACK` with `result` for the flight mission, addressed to the target.
@@ -274,6 +365,24 @@ pub fn msg_name(msg: &MavMessage) -> &'static str {
     msg.message_name()
 }
 
+/// The estimator for `cfg`: floor `rto_floor`, ceiling `timeout`, seeded
+/// with `rtt_hint`.
+fn new_rto(cfg: &TransferConfig) -> Rto {
+    let mut rto = Rto::new(cfg.rto_floor, cfg.timeout);
+    if let Some(r) = cfg.rtt_hint {
+        rto.sample(r);
+    }
+    rto
+}
+
+/// Whether a vehicle's `MISSION_ACK` `result` ends a transfer because of the
+/// vehicle's own timeouts or trouble (a restart may help), as opposed to a
+/// refusal of the mission.
+fn restartable(result: MavMissionResult, items_flowing: bool) -> bool {
+    result == MavMissionResult::MAV_MISSION_OPERATION_CANCELLED
+        || (items_flowing && result == MavMissionResult::MAV_MISSION_ERROR)
+}
+
 /// The bookkeeping every machine keeps: whom it talks to, its timer and counters.
 #[derive(Debug, Clone)]
 struct Core {
@@ -281,8 +390,10 @@ struct Core {
     target_component: u8,
     cfg: TransferConfig,
     timer: RetryTimer,
+    rto: Rto,
     stats: TransferStats,
     heard: bool,
+    restarts: Vec<Restart>,
 }
 
 impl Core {
@@ -292,9 +403,41 @@ impl Core {
             target_component,
             cfg,
             timer: RetryTimer::default(),
+            rto: new_rto(&cfg),
             stats: TransferStats::default(),
             heard: false,
+            restarts: Vec::new(),
         }
+    }
+
+    /// A round-trip sample (Karn's rule is the caller's: only from exchanges
+    /// sent once).
+    fn rtt_sample(&mut self, r: Duration) {
+        self.rto.sample(r);
+        self.stats.rtt_samples += 1;
+        self.stats.srtt = self.rto.srtt();
+    }
+
+    /// Whether another restart is allowed; records it when so.
+    fn try_restart(&mut self, cause: MavMissionResult, done: usize) -> bool {
+        let attempt = self.restarts.len() as u32 + 1;
+        if attempt > self.cfg.max_restarts {
+            return false;
+        }
+        tracing::debug!("transfer restart {attempt}: vehicle sent {cause:?} after {done} items");
+        self.restarts.push(Restart {
+            attempt,
+            max: self.cfg.max_restarts,
+            cause,
+            done,
+        });
+        self.stats.restarts = attempt;
+        true
+    }
+
+    /// When the clock next has something to do, for `retries`.
+    fn next_event(&self, retries: u32) -> Duration {
+        self.timer.next_event(self.cfg.patience(retries))
     }
 
     /// From the target system/component?
@@ -319,19 +462,35 @@ impl Core {
         ok
     }
 
-    /// Real progress: restart the patience window and the resend timer.
-    fn progress(&mut self, now: Duration, interval: Duration) {
-        self.timer.progress(now, interval);
-    }
-
-    /// We sent something in answer: restart the resend timer only.
-    fn answered(&mut self, now: Duration, interval: Duration) {
+    /// Real progress: restart the patience window and the resend timer
+    /// (`fixed` is the interval without adaptive timeouts).
+    fn progress(&mut self, now: Duration, fixed: Duration) {
+        self.timer.progress(now, fixed);
+        let interval = self.interval(fixed, 0);
         self.timer.answered(now, interval);
     }
 
-    /// The clock: resend every `interval`, give up after `retries` resends
-    /// without progress.
-    fn tick(&mut self, now: Duration, interval: Duration, retries: u32) -> TickAction {
+    /// We sent something in answer: restart the resend timer only.
+    fn answered(&mut self, now: Duration, fixed: Duration) {
+        let interval = self.interval(fixed, self.timer.resends_since_progress());
+        self.timer.answered(now, interval);
+    }
+
+    /// The resend interval after `resends` resends without progress: the
+    /// backed-off RTO once a round trip was measured (adaptive), else `fixed`.
+    fn interval(&self, fixed: Duration, resends: u32) -> Duration {
+        if self.cfg.adaptive && self.rto.srtt().is_some() {
+            self.rto.backed_off(resends)
+        } else {
+            fixed
+        }
+    }
+
+    /// The clock: resend after the interval, give up after
+    /// `timeout × (retries + 1)` without progress.
+    fn tick(&mut self, now: Duration, fixed: Duration, retries: u32) -> TickAction {
+        let next = self.timer.resends_since_progress().saturating_add(1);
+        let interval = self.interval(fixed, next);
         let action = self.timer.tick(now, interval, self.cfg.patience(retries));
         if action == TickAction::Resend {
             self.stats.resends += 1;

@@ -12,7 +12,10 @@ use mavlink::dialects::ardupilotmega::{
 use mavlink::MavHeader;
 
 use super::timer::TickAction;
-use super::{msg_name, Core, Transfer, TransferConfig, TransferError, TransferStats, Waiting};
+use super::{
+    msg_name, restartable, Core, Restart, Transfer, TransferConfig, TransferError, TransferStats,
+    Waiting,
+};
 use crate::link::codec::item_to_message;
 use crate::mission::MissionItem;
 
@@ -25,21 +28,25 @@ enum UploadPhase {
     Items,
 }
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum LastSent {
-    Count,
-    Item(u16),
-}
-
 /// Uploads a mission: `MISSION_COUNT`, answer requests, finish on `MISSION_ACK`.
 #[derive(Debug, Clone)]
 pub struct Upload {
     core: Core,
     items: Vec<MavMessage>,
+    /// Items the vehicle requested in this attempt.
     requested: Vec<bool>,
     n_requested: usize,
+    /// Items sent at least once in this attempt (requested or probed ahead).
+    sent: Vec<bool>,
+    n_sent: usize,
     phase: UploadPhase,
-    last_sent: LastSent,
+    /// The latest request (`None`: `MISSION_COUNT` is the message to resend).
+    last_request: Option<u16>,
+    /// The highest item sent since the latest request (probing ahead).
+    frontier: u16,
+    /// Karn's rule: the answer awaited for a round-trip sample and when its
+    /// request left (sent once only); `None` after a resend.
+    sample: Option<(u16, Duration)>,
     outcome: Option<Result<(), TransferError>>,
 }
 
@@ -81,10 +88,14 @@ impl Upload {
         Ok(Self {
             core: Core::new(target_system, target_component, cfg),
             requested: vec![false; wire.len()],
+            sent: vec![false; wire.len()],
             items: wire,
             n_requested: 0,
+            n_sent: 0,
             phase: UploadPhase::NotStarted,
-            last_sent: LastSent::Count,
+            last_request: None,
+            frontier: 0,
+            sample: None,
             outcome: None,
         })
     }
@@ -103,17 +114,10 @@ impl Upload {
         })
     }
 
-    fn last_message(&self) -> MavMessage {
-        match self.last_sent {
-            LastSent::Count => self.count_message(),
-            LastSent::Item(seq) => self.items[usize::from(seq)].clone(),
-        }
-    }
-
     fn waiting_for(&self) -> Waiting {
-        match (self.phase, self.last_sent) {
+        match (self.phase, self.last_request) {
             (UploadPhase::Items, _) if self.n_requested == self.items.len() => Waiting::FinalAck,
-            (UploadPhase::Items, LastSent::Item(after)) => Waiting::NextRequest { after },
+            (UploadPhase::Items, Some(after)) => Waiting::NextRequest { after },
             _ => Waiting::FirstRequest,
         }
     }
@@ -121,6 +125,30 @@ impl Upload {
     fn fail(&mut self, e: TransferError) {
         tracing::debug!("mission upload failed: {e}");
         self.outcome = Some(Err(e));
+    }
+
+    /// Item `seq` as sent now (marks it sent).
+    fn item_out(&mut self, seq: u16) -> MavMessage {
+        let i = usize::from(seq);
+        if !self.sent[i] {
+            self.sent[i] = true;
+            self.n_sent += 1;
+        }
+        self.items[i].clone()
+    }
+
+    /// (Re)opens the transfer at `now`: `MISSION_COUNT`, every item unsent.
+    fn open(&mut self, now: Duration) -> Vec<MavMessage> {
+        self.phase = UploadPhase::Counting;
+        self.requested.iter_mut().for_each(|r| *r = false);
+        self.sent.iter_mut().for_each(|r| *r = false);
+        (self.n_requested, self.n_sent) = (0, 0);
+        self.last_request = None;
+        self.frontier = 0;
+        self.sample = Some((0, now));
+        self.core.progress(now, self.core.cfg.timeout);
+        let msg = self.count_message();
+        self.core.out(vec![msg])
     }
 
     fn on_request(
@@ -145,6 +173,11 @@ impl Upload {
                 .ack(MavMissionResult::MAV_MISSION_INVALID_SEQUENCE);
             return self.core.out(vec![ack]);
         }
+        if let Some((awaited, sent_at)) = self.sample.take() {
+            if awaited == seq {
+                self.core.rtt_sample(now.saturating_sub(sent_at));
+            }
+        }
         let i = usize::from(seq);
         if self.requested[i] {
             self.core.stats.duplicates += 1;
@@ -153,24 +186,27 @@ impl Upload {
         } else {
             self.requested[i] = true;
             self.n_requested += 1;
+            // The answer to a first request is a clean exchange (Karn).
+            self.sample = Some((seq.saturating_add(1), now));
             self.core.progress(now, self.core.cfg.timeout);
         }
         self.phase = UploadPhase::Items;
-        self.last_sent = LastSent::Item(seq);
-        let msg = self.items[i].clone();
+        self.last_request = Some(seq);
+        self.frontier = seq;
+        let msg = self.item_out(seq);
         self.core.out(vec![msg])
     }
 
-    fn on_ack(&mut self, d: &MISSION_ACK_DATA) -> Vec<MavMessage> {
+    fn on_ack(&mut self, d: &MISSION_ACK_DATA, now: Duration) -> Vec<MavMessage> {
         if !self.core.relevant(d.target_system, d.mission_type) {
             return Vec::new();
         }
         match d.mavtype {
             MavMissionResult::MAV_MISSION_ACCEPTED => {
-                if self.n_requested == self.items.len() {
+                if self.n_sent == self.items.len() {
                     self.outcome = Some(Ok(()));
                 } else {
-                    let (requested, count) = (self.n_requested as u16, self.count());
+                    let (requested, count) = (self.n_sent as u16, self.count());
                     self.fail(TransferError::AckTooEarly { requested, count });
                 }
             }
@@ -182,9 +218,53 @@ impl Upload {
                     "upload: tolerating a stray MISSION_ACK MAV_MISSION_INVALID_SEQUENCE"
                 );
             }
+            result
+                if restartable(result, self.phase == UploadPhase::Items)
+                    && self.core.try_restart(result, self.n_requested) =>
+            {
+                return self.open(now);
+            }
             result => self.fail(TransferError::Rejected { result }),
         }
         Vec::new()
+    }
+
+    /// A resend after a timeout: `MISSION_COUNT` until the first request; then
+    /// the last item requested and, adaptive, the next item not yet sent —
+    /// or, once every item was sent, the last item (the vehicle may have the
+    /// whole mission and its final ack was lost: it acknowledges the last item
+    /// again). See the module doc: probing ahead.
+    fn resend(&mut self) -> Vec<MavMessage> {
+        self.sample = None;
+        let Some(last) = self.last_request else {
+            let msg = self.count_message();
+            tracing::debug!("upload: timeout, resending MISSION_COUNT");
+            return self.core.out(vec![msg]);
+        };
+        let mut out = vec![self.item_out(last)];
+        if self.core.cfg.adaptive {
+            let next = self.frontier.saturating_add(1);
+            let ahead = if next < self.count() {
+                self.frontier = next;
+                self.core.stats.probes += 1;
+                next
+            } else {
+                self.count() - 1
+            };
+            if ahead != last {
+                out.push(self.item_out(ahead));
+            }
+        }
+        tracing::debug!("upload: timeout, resending {}", msg_name(&out[0]));
+        self.core.out(out)
+    }
+
+    fn retries(&self) -> u32 {
+        if self.phase == UploadPhase::Counting {
+            self.core.cfg.count_retries
+        } else {
+            self.core.cfg.item_retries
+        }
     }
 }
 
@@ -195,11 +275,7 @@ impl Transfer for Upload {
         if self.phase != UploadPhase::NotStarted || self.outcome.is_some() {
             return Vec::new();
         }
-        self.phase = UploadPhase::Counting;
-        self.last_sent = LastSent::Count;
-        self.core.progress(now, self.core.cfg.timeout);
-        let msg = self.count_message();
-        self.core.out(vec![msg])
+        self.open(now)
     }
 
     fn on_message(
@@ -227,7 +303,7 @@ impl Transfer for Upload {
             MavMessage::MISSION_REQUEST(d) => {
                 self.on_request(d.seq, d.target_system, d.mission_type, true, now)
             }
-            MavMessage::MISSION_ACK(d) => self.on_ack(d),
+            MavMessage::MISSION_ACK(d) => self.on_ack(d, now),
             _ => Vec::new(),
         }
     }
@@ -236,21 +312,10 @@ impl Transfer for Upload {
         if self.outcome.is_some() || self.phase == UploadPhase::NotStarted {
             return Vec::new();
         }
-        let retries = if self.phase == UploadPhase::Counting {
-            self.core.cfg.count_retries
-        } else {
-            self.core.cfg.item_retries
-        };
+        let retries = self.retries();
         match self.core.tick(now, self.core.cfg.timeout, retries) {
             TickAction::Nothing => Vec::new(),
-            TickAction::Resend => {
-                // MISSION_COUNT until the first request; then the last item sent
-                // (if it was the last one and the final ack was lost, PX4
-                // acknowledges the mission again).
-                let msg = self.last_message();
-                tracing::debug!("upload: timeout, resending {}", msg_name(&msg));
-                self.core.out(vec![msg])
-            }
+            TickAction::Resend => self.resend(),
             TickAction::GiveUp => {
                 let e = self.core.timeout(self.waiting_for(), now);
                 self.fail(e);
@@ -271,7 +336,7 @@ impl Transfer for Upload {
     }
 
     fn progress(&self) -> (usize, usize) {
-        (self.n_requested, self.items.len())
+        (self.n_sent, self.items.len())
     }
 
     fn stats(&self) -> TransferStats {
@@ -280,5 +345,16 @@ impl Transfer for Upload {
 
     fn heard_from_target(&self) -> bool {
         self.core.heard
+    }
+
+    fn next_deadline(&self) -> Option<Duration> {
+        match (self.phase, &self.outcome) {
+            (UploadPhase::NotStarted, _) | (_, Some(_)) => None,
+            _ => Some(self.core.next_event(self.retries())),
+        }
+    }
+
+    fn restarts(&self) -> &[Restart] {
+        &self.core.restarts
     }
 }

@@ -10,10 +10,10 @@ use crate::link::codec::item_from_int;
 use proptest::prelude::*;
 
 /// A tiny deterministic RNG (xorshift) so a proptest seed drives the faults.
-struct Rng(u64);
+pub(super) struct Rng(pub(super) u64);
 
 impl Rng {
-    fn chance(&mut self, p: f64) -> bool {
+    pub(super) fn chance(&mut self, p: f64) -> bool {
         self.0 ^= self.0 << 13;
         self.0 ^= self.0 >> 7;
         self.0 ^= self.0 << 17;
@@ -22,7 +22,7 @@ impl Rng {
 }
 
 /// Delivers `msgs` through a link that drops with `loss` and duplicates with `dup`.
-fn lossy(msgs: Vec<MavMessage>, rng: &mut Rng, loss: f64, dup: f64) -> Vec<MavMessage> {
+pub(super) fn lossy(msgs: Vec<MavMessage>, rng: &mut Rng, loss: f64, dup: f64) -> Vec<MavMessage> {
     let mut out = Vec::new();
     for m in msgs {
         if rng.chance(loss) {
@@ -37,18 +37,39 @@ fn lossy(msgs: Vec<MavMessage>, rng: &mut Rng, loss: f64, dup: f64) -> Vec<MavMe
 }
 
 /// The vehicle side of an upload: requests items in order, re-requests after
-/// 100 ms of silence, acknowledges at the end and again if the last item comes
-/// back (as PX4 and the fake autopilot do).
-struct SimVehicle {
-    count: Option<u16>,
-    expected: u16,
-    got: Vec<MissionItem>,
+/// `rerequest_ms` (100) of silence, acknowledges at the end and again if the
+/// last item comes back (as PX4 and the fake autopilot do); with
+/// `cancel_after`, ends the transfer with OPERATION_CANCELLED after that many
+/// re-requests of one item (as the fake autopilot's `--request-retries`).
+pub(super) struct SimVehicle {
+    pub(super) count: Option<u16>,
+    pub(super) expected: u16,
+    pub(super) got: Vec<MissionItem>,
     last_req: u64,
-    done: bool,
+    pub(super) done: bool,
     legacy: bool,
+    pub(super) rerequest_ms: u64,
+    pub(super) cancel_after: Option<u32>,
+    retries: u32,
+    pub(super) cancels: u32,
 }
 
 impl SimVehicle {
+    pub(super) fn new(legacy: bool) -> Self {
+        SimVehicle {
+            count: None,
+            expected: 0,
+            got: vec![],
+            last_req: 0,
+            done: false,
+            legacy,
+            rerequest_ms: 100,
+            cancel_after: None,
+            retries: 0,
+            cancels: 0,
+        }
+    }
+
     fn request(&self, seq: u16) -> MavMessage {
         if self.legacy {
             req_legacy(seq)
@@ -57,10 +78,16 @@ impl SimVehicle {
         }
     }
 
-    fn on_message(&mut self, m: &MavMessage, now: u64, stray_acks: bool) -> Vec<MavMessage> {
+    pub(super) fn on_message(
+        &mut self,
+        m: &MavMessage,
+        now: u64,
+        stray_acks: bool,
+    ) -> Vec<MavMessage> {
         match m {
             MavMessage::MISSION_COUNT(d) => {
                 self.count = Some(d.count);
+                self.retries = 0;
                 self.expected = 0;
                 self.got.clear();
                 self.done = d.count == 0;
@@ -95,6 +122,7 @@ impl SimVehicle {
                 self.got.push(item_from_int(d));
                 self.expected += 1;
                 self.last_req = now;
+                self.retries = 0;
                 if self.expected == count {
                     self.done = true;
                     vec![ack_msg(MavMissionResult::MAV_MISSION_ACCEPTED)]
@@ -106,9 +134,15 @@ impl SimVehicle {
         }
     }
 
-    fn on_tick(&mut self, now: u64) -> Vec<MavMessage> {
-        if self.count.is_some() && !self.done && now >= self.last_req + 100 {
+    pub(super) fn on_tick(&mut self, now: u64) -> Vec<MavMessage> {
+        if self.count.is_some() && !self.done && now >= self.last_req + self.rerequest_ms {
             self.last_req = now;
+            if self.cancel_after.is_some_and(|n| self.retries >= n) {
+                self.count = None;
+                self.cancels += 1;
+                return vec![ack_msg(MavMissionResult::MAV_MISSION_OPERATION_CANCELLED)];
+            }
+            self.retries += 1;
             vec![self.request(self.expected)]
         } else {
             vec![]
@@ -127,11 +161,12 @@ proptest! {
         dup in 0.0f64..0.3,
         legacy: bool,
         stray: bool,
+        adaptive: bool,
     ) {
-        let c = TransferConfig { timeout: ms(300), count_retries: 20, item_retries: 40, ..cfg() };
+        let c = TransferConfig { timeout: ms(300), count_retries: 20, item_retries: 40, adaptive, ..cfg() };
         let want = items(n);
         let mut up = Upload::new(&want, VS, VC, c).unwrap();
-        let mut veh = SimVehicle { count: None, expected: 0, got: vec![], last_req: 0, done: false, legacy };
+        let mut veh = SimVehicle::new(legacy);
         let mut rng = Rng(seed);
         let mut to_vehicle = lossy(up.start(ms(0)), &mut rng, loss, dup);
         let mut now = 0u64;
@@ -170,8 +205,9 @@ proptest! {
         loss in 0.0f64..0.4,
         dup in 0.0f64..0.3,
         legacy_items: bool,
+        adaptive: bool,
     ) {
-        let c = TransferConfig { timeout: ms(300), count_retries: 20, item_retries: 40, ..cfg() };
+        let c = TransferConfig { timeout: ms(300), count_retries: 20, item_retries: 40, adaptive, ..cfg() };
         let stored = items(n);
         let mut dl = Download::new(VS, VC, c);
         let mut rng = Rng(seed);

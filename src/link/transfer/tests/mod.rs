@@ -17,6 +17,7 @@ use super::*;
 use crate::link::codec::item_to_message;
 use crate::mission::MissionItem;
 
+mod adaptive;
 mod clear;
 mod download;
 mod lossy;
@@ -89,8 +90,10 @@ fn items(n: u16) -> Vec<MissionItem> {
     (0..n).map(item).collect()
 }
 
+/// The spec's fixed timings (the tests written against them); the adaptive
+/// timeouts have their own tests (`adaptive.rs`).
 fn cfg() -> TransferConfig {
-    TransferConfig::default()
+    TransferConfig::fixed()
 }
 
 fn req_int(seq: u16) -> MavMessage {

@@ -103,6 +103,16 @@ fn counts(from_target: bool, for_us: bool, mission: bool) -> bool {
     from_target && for_us && mission
 }
 
+/// The fixed timings without restarts: the models below follow one attempt
+/// (the restarts and the adaptive machine are the fuzz target's and
+/// `adaptive.rs`'s).
+fn props_cfg() -> TransferConfig {
+    TransferConfig {
+        max_restarts: 0,
+        ..cfg()
+    }
+}
+
 proptest! {
     #![proptest_config(ProptestConfig { cases: 512, ..ProptestConfig::default() })]
 
@@ -111,7 +121,7 @@ proptest! {
         n in 0u16..6,
         events in prop::collection::vec(ev(), 0..80),
     ) {
-        let mut up = Upload::new(&items(n), VS, VC, cfg()).unwrap();
+        let mut up = Upload::new(&items(n), VS, VC, props_cfg()).unwrap();
         let mut now = 0u64;
         let mut out = up.start(ms(now));
         prop_assert!(is_count(&out, n));
@@ -168,7 +178,7 @@ proptest! {
     fn download_never_panics_and_returns_only_received_items(
         events in prop::collection::vec(ev(), 0..120),
     ) {
-        let mut dl = Download::new(VS, VC, cfg());
+        let mut dl = Download::new(VS, VC, props_cfg());
         let mut now = 0u64;
         dl.start(ms(now));
         let mut count: Option<u16> = None;
@@ -222,7 +232,7 @@ proptest! {
 
     #[test]
     fn clear_never_panics(events in prop::collection::vec(ev(), 0..60)) {
-        let mut cl = Clear::new(VS, VC, cfg());
+        let mut cl = Clear::new(VS, VC, props_cfg());
         cl.start(ms(0));
         let mut now = 0;
         for e in events {

@@ -377,7 +377,13 @@ fn each_mission_result_mapped() {
         ) {
             continue;
         }
-        let mut up = started_upload(2);
+        // Without restarts (CANCELLED and ERROR would restart the transfer).
+        let c = TransferConfig {
+            max_restarts: 0,
+            ..cfg()
+        };
+        let mut up = Upload::new(&items(2), VS, VC, c).unwrap();
+        up.start(ms(0));
         up.on_message(&vehicle(), &req_int(0), ms(10));
         up.on_message(&vehicle(), &ack_msg(result), ms(20));
         let err = up.outcome().unwrap().as_ref().unwrap_err().clone();
