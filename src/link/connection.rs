@@ -127,6 +127,8 @@ pub struct Link {
     closed: watch::Receiver<bool>,
     telemetry: Arc<Subscriber>,
     tasks: Vec<JoinHandle<()>>,
+    /// The smoothed round trip the latest transfer measured.
+    round_trip: std::sync::Mutex<Option<Duration>>,
 }
 
 impl std::fmt::Debug for Link {
@@ -271,6 +273,7 @@ impl Link {
             closed: closed_rx,
             telemetry,
             tasks,
+            round_trip: std::sync::Mutex::new(None),
         })
     }
 
@@ -302,6 +305,17 @@ impl Link {
     /// Time since the vehicle's last heartbeat.
     pub fn since_vehicle_heartbeat(&self) -> Duration {
         self.heartbeats.since_last()
+    }
+
+    /// The smoothed round trip the latest transfer on this link measured
+    /// (the next transfer's resend timeout starts from it).
+    pub fn round_trip(&self) -> Option<Duration> {
+        *self.round_trip.lock().unwrap_or_else(|e| e.into_inner())
+    }
+
+    /// Records a transfer's smoothed round trip.
+    pub(crate) fn set_round_trip(&self, rtt: Duration) {
+        *self.round_trip.lock().unwrap_or_else(|e| e.into_inner()) = Some(rtt);
     }
 
     /// Whether the reception side ended (TCP peer closed the connection).

@@ -49,10 +49,12 @@ fn tick_for(cfg: &TransferConfig) -> Duration {
     (cfg.timeout.min(cfg.item_timeout) / 5).clamp(Duration::from_millis(5), TICK)
 }
 
-/// The driver's transfer config: the user's timings with our own system id.
+/// The driver's transfer config: the user's timings with our own system id,
+/// the resend timeout starting from the round trip the link measured last.
 fn effective(link: &Link, cfg: &TransferConfig) -> TransferConfig {
     TransferConfig {
         own_system: link.own_ids().0,
+        rtt_hint: cfg.rtt_hint.or(link.round_trip()),
         ..*cfg
     }
 }
@@ -107,6 +109,9 @@ async fn run<T: Transfer>(
             return match result {
                 Ok(v) => {
                     tracing::debug!("{op} done in {elapsed:?}: {stats:?}");
+                    if let Some(rtt) = stats.srtt {
+                        link.set_round_trip(rtt);
+                    }
                     Ok((v, stats, elapsed))
                 }
                 Err(e) => Err(transfer_error(link, op, e, machine.heard_from_target())),

@@ -41,12 +41,9 @@ pub async fn upload_and_verify_with_progress(
     progress: &mut (dyn FnMut(Progress) + Send),
 ) -> Result<VerifyReport, LinkError> {
     let upload = upload_mission_with_progress(link, items, cfg, progress).await?;
-    // The read-back starts from the round trip the upload measured.
-    let read_back = TransferConfig {
-        rtt_hint: upload.stats.srtt.or(cfg.rtt_hint),
-        ..*cfg
-    };
-    let download = download_as(link, &read_back, Operation::VerifyDownload, progress).await?;
+    // The read-back starts from the round trip the upload measured (the link
+    // remembers it).
+    let download = download_as(link, cfg, Operation::VerifyDownload, progress).await?;
     let home_skipped = link.vehicle().flavor == Some(Autopilot::Ardupilot) && !items.is_empty();
     let compared = compare_missions(items, &download.items, home_skipped)?;
     Ok(VerifyReport {

@@ -73,7 +73,7 @@ use timer::{RetryTimer, Rto, TickAction};
 
 /// Timeouts and retries of a mission transfer.
 ///
-/// Defaults: adaptive resend timeouts (RTO floor 50 ms, ceiling `timeout`),
+/// Defaults: adaptive resend timeouts (RTO floor 20 ms, ceiling `timeout`),
 /// at most 3 restarts, and `timeout` 1500 ms and `count_retries` 5 (the mission spec's
 /// recommendation, and QGroundControl's passive wait with its retry count), and
 /// `item_retries` 10 once items flow — a long mission over a lossy radio loses
@@ -101,7 +101,12 @@ pub struct TransferConfig {
     /// Resend after the measured round-trip timeout (and probe ahead during
     /// uploads) instead of the fixed `timeout` / `item_timeout`.
     pub adaptive: bool,
-    /// The lowest adaptive resend timeout.
+    /// The lowest adaptive resend timeout (default 20 ms). It binds only on
+    /// fast links (a radio's round trip is tens of milliseconds): through the
+    /// fake autopilot on localhost (round trips of 0.3–2 ms) with 30 % loss
+    /// each way, paper-fig3's upload + verification took a median 2.7 s with
+    /// 20 ms and 6.1 s with 50 ms (`benches/upload.rs`, seeds 1–5). A resend
+    /// that was not needed costs a duplicate the vehicle ignores.
     pub rto_floor: Duration,
     /// A round trip measured earlier on the same link (e.g. by the upload before
     /// a verification download): the estimator starts from it.
@@ -119,7 +124,7 @@ impl Default for TransferConfig {
             item_retries: 10,
             own_system: 255,
             adaptive: true,
-            rto_floor: Duration::from_millis(50),
+            rto_floor: Duration::from_millis(20),
             rtt_hint: None,
             max_restarts: 3,
         }
@@ -477,12 +482,14 @@ impl Core {
     }
 
     /// The resend interval after `resends` resends without progress: the
-    /// backed-off RTO once a round trip was measured (adaptive), else `fixed`.
+    /// backed-off RTO once a round trip was measured (adaptive); before that
+    /// `fixed` or RFC 6298's initial 1 s, whichever is shorter; `fixed` when
+    /// not adaptive.
     fn interval(&self, fixed: Duration, resends: u32) -> Duration {
-        if self.cfg.adaptive && self.rto.srtt().is_some() {
-            self.rto.backed_off(resends)
-        } else {
-            fixed
+        match (self.cfg.adaptive, self.rto.srtt()) {
+            (true, Some(_)) => self.rto.backed_off(resends),
+            (true, None) => fixed.min(self.rto.current()),
+            (false, _) => fixed,
         }
     }
 

@@ -8,7 +8,8 @@
 //! [`Rto`] is the resend interval measured from the round trips, as TCP does
 //! (RFC 6298): SRTT and RTTVAR smoothed from each sample R (α = 1/8, β = 1/4),
 //! RTO = SRTT + 4·RTTVAR clamped to `[floor, ceiling]` (the ceiling is the
-//! spec's 1500 ms). Karn's rule: the caller takes no sample from an exchange
+//! spec's 1500 ms), 1 s (RFC 6298 §2.1, at most the ceiling) before the first
+//! sample. Karn's rule: the caller takes no sample from an exchange
 //! whose request was sent more than once (the answer cannot be matched to one
 //! send). Backoff: after four resends in a row without progress the interval
 //! doubles per further resend (up to the ceiling). A radio link mostly *loses*
@@ -89,6 +90,9 @@ impl RetryTimer {
     }
 }
 
+/// RFC 6298's initial RTO, before any round trip was measured.
+const INITIAL: Duration = Duration::from_secs(1);
+
 /// The adaptive resend timeout (RFC 6298's estimator, see the module doc).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub(super) struct Rto {
@@ -99,7 +103,7 @@ pub(super) struct Rto {
 }
 
 impl Rto {
-    /// No sample yet: the timeout is `ceiling` until the first one.
+    /// No sample yet: the timeout is 1 s (at most `ceiling`) until the first one.
     pub(super) fn new(floor: Duration, ceiling: Duration) -> Self {
         Self {
             srtt: None,
@@ -127,10 +131,11 @@ impl Rto {
         }
     }
 
-    /// RTO = SRTT + 4·RTTVAR in `[floor, ceiling]`; `ceiling` before any sample.
+    /// RTO = SRTT + 4·RTTVAR in `[floor, ceiling]`; before any sample RFC
+    /// 6298's initial 1 s (at most `ceiling`).
     pub(super) fn current(&self) -> Duration {
         match self.srtt {
-            None => self.ceiling,
+            None => INITIAL.min(self.ceiling),
             Some(s) => (s + self.rttvar * 4).clamp(self.floor, self.ceiling),
         }
     }
@@ -194,9 +199,10 @@ mod tests {
 
     #[test]
     fn rto_follows_rfc_6298() {
-        // Before a sample: the ceiling, 1500 ms.
+        // Before a sample: 1 s (a ceiling below it wins).
+        assert_eq!(Rto::new(ms(50), ms(300)).current(), ms(300));
         let mut r = Rto::new(ms(50), ms(1500));
-        assert_eq!(r.current(), ms(1500));
+        assert_eq!(r.current(), ms(1000));
         assert_eq!(r.srtt(), None);
         // First sample 200 ms: SRTT 200, RTTVAR 100, RTO 200 + 400 = 600 ms.
         r.sample(ms(200));
@@ -222,7 +228,9 @@ mod tests {
         r.sample(ms(2000));
         assert_eq!(r.current(), ms(1500));
         // A floor above the ceiling is lowered to it.
-        assert_eq!(Rto::new(ms(5000), ms(1500)).backed_off(0), ms(1500));
+        let mut r = Rto::new(ms(5000), ms(1500));
+        r.sample(ms(1));
+        assert_eq!(r.backed_off(0), ms(1500));
     }
 
     #[test]

@@ -9,8 +9,13 @@ use super::lossy::{lossy, Rng, SimVehicle};
 use super::*;
 use crate::link::codec::RawItem;
 
+/// The default (adaptive) config with a 50 ms RTO floor, which the worked
+/// numbers below use (the default floor is 20 ms).
 fn adaptive() -> TransferConfig {
-    TransferConfig::default()
+    TransferConfig {
+        rto_floor: ms(50),
+        ..TransferConfig::default()
+    }
 }
 
 /// The seqs of the items in `out`, in order.
@@ -27,8 +32,8 @@ fn item_seqs(out: &[MavMessage]) -> Vec<u16> {
 fn upload_resends_after_the_measured_round_trip_and_probes_ahead() {
     let mut up = Upload::new(&items(3), VS, VC, adaptive()).unwrap();
     assert!(is_count(&up.start(ms(0)), 3));
-    // Nothing measured yet: the first resend waits the spec's 1500 ms.
-    assert_eq!(up.next_deadline(), Some(ms(1500)));
+    // Nothing measured yet: the first resend waits RFC 6298's initial 1 s.
+    assert_eq!(up.next_deadline(), Some(ms(1000)));
     // COUNT → request 0 after 20 ms: SRTT 20, RTTVAR 10, RTO 20 + 4·10 = 60 ms.
     assert_eq!(
         item_seqs(&up.on_message(&vehicle(), &req_int(0), ms(20))),
