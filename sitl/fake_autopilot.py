@@ -95,6 +95,11 @@ def parse_args(argv=None) -> argparse.Namespace:
                    help="upload: wall seconds before re-requesting an unanswered item")
     p.add_argument("--request-retries", type=int, default=5,
                    help="upload: re-requests before the transfer is aborted")
+    p.add_argument("--cancel-at", type=int, default=None, metavar="ITEM",
+                   help="upload: end the transfer with MISSION_ACK(OPERATION_CANCELLED) when item ITEM "
+                        "is due, as the vehicle's own timeouts would (the first --cancel-times uploads)")
+    p.add_argument("--cancel-times", type=int, default=1, metavar="K",
+                   help="with --cancel-at: how many upload attempts are cancelled")
     p.add_argument("--sysid", type=int, default=1)
     p.add_argument("--compid", type=int, default=1)
     p.add_argument("--log", metavar="FILE", default=None, help="log here instead of stderr")

@@ -566,6 +566,23 @@ def test_rerequest_then_abort(spawn, gcs_factory):
     assert 1.0 <= ack[0] <= 2.5
 
 
+def test_cancel_at_injects_cancels(spawn, gcs_factory):
+    ap = spawn("--flavor", "px4", "--cancel-at", "2", "--cancel-times", "2")
+    g = gcs_factory(ap.port)
+    g.connect()
+    a = [item(16, lat=49.5, lon=11.0, z=10.0 + i) for i in range(4)]
+    for attempt in range(2):
+        g.send(g.mav.mission_count_encode(1, 1, 4, 0))
+        for seq in range(2):
+            assert g.wait("MISSION_REQUEST_INT", 2.0).seq == seq
+            g.send(g.item_msg(seq, a[seq]))
+        ack = g.wait("MISSION_ACK", 2.0)
+        assert ack is not None and ack.type == mavlink.MAV_MISSION_OPERATION_CANCELLED, attempt
+    res, requested = g.upload(a)
+    assert res == mavlink.MAV_MISSION_ACCEPTED and requested == [0, 1, 2, 3]
+    assert ap.store()["uploads_completed"] == 1
+
+
 def test_new_count_restarts_transfer(spawn, gcs_factory):
     ap = spawn("--flavor", "px4")
     g = gcs_factory(ap.port)

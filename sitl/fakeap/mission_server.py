@@ -97,6 +97,7 @@ class MissionServer:
             self.mission = [self.home_item()]
         self.uploads_completed = 0
         self.clears = 0
+        self.cancels_injected = 0
         a = v.args
         if a.load_store and a.store and os.path.exists(a.store):
             self._load_store(a.store)
@@ -265,6 +266,15 @@ class MissionServer:
         else:
             up["items"].append(it)
         up["expected"] = seq + 1
+        a = self.args
+        if a.cancel_at is not None and up["expected"] == a.cancel_at < up["count"] \
+                and self.cancels_injected < a.cancel_times:
+            self.cancels_injected += 1
+            self.log("upload: --cancel-at %d: transfer cancelled (%d/%d)" % (
+                a.cancel_at, self.cancels_injected, a.cancel_times))
+            self._end_upload()
+            self.ack(src, mavlink.MAV_MISSION_OPERATION_CANCELLED)
+            return
         if up["expected"] >= up["count"]:
             if not self.is_ap:
                 self.set_mission(up["items"])

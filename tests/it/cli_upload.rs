@@ -10,7 +10,9 @@ use crate::common;
 use std::path::{Path, PathBuf};
 use std::time::Duration;
 
-use common::{fig3_plan, free_udp_port, key_file, mission_items, run_bin, Fake, Output};
+use common::{
+    fig3_plan, free_udp_port, key_file, mission_items, run_bin, vendor_store, Fake, Output,
+};
 use isac_planner::mission::MissionItem;
 use serde_json::Value;
 
@@ -561,4 +563,120 @@ fn plan_with_upload_plans_and_uploads_in_one_go() {
     assert_verified(&o, 65);
     let f = fig3();
     assert_stored(&fake, &mission_items(&f.px4), "px4", 1);
+}
+
+// --- issue 18: undecodable items, restarts, --deadline, a fast lossy upload ---------
+
+#[test]
+fn download_keeps_an_item_outside_the_dialect() {
+    // Before: "no MISSION_ITEM_INT 0 from the vehicle" after 57 re-requests.
+    let dir = tempfile::tempdir().unwrap();
+    let store = vendor_store(dir.path());
+    let fake = Fake::start(&[
+        "--flavor",
+        "px4",
+        "--store",
+        store.to_str().unwrap(),
+        "--load-store",
+    ]);
+    let out = dir.path().join("down.json");
+    let o = run_bin(
+        &[
+            "download",
+            "--connect",
+            &fake.url(),
+            "-o",
+            out.to_str().unwrap(),
+        ],
+        LIMIT,
+    );
+    assert_eq!(o.code, 0, "{}", o.stderr);
+    assert!(o.stdout.contains("downloaded 3 items"), "{}", o.stdout);
+    let got = mission_items(&out);
+    assert_eq!(got.len(), 3);
+    assert_eq!((got[1].command, got[1].frame, got[1].z), (50_000, 99, 7.25));
+}
+
+#[test]
+fn a_vehicle_cancel_is_reported_and_the_upload_restarts() {
+    let f = fig3();
+    let fake = Fake::start(&["--flavor", "px4", "--cancel-at", "5"]);
+    let o = upload(f.mission("px4"), &fake.url(), "px4", &[]);
+    let n = mission_items(f.mission("px4")).len();
+    assert_verified(&o, n);
+    assert!(
+        o.stderr.contains(
+            "mission upload: the vehicle ended the transfer after 5 item(s) with MISSION_ACK \
+             MAV_MISSION_OPERATION_CANCELLED: restart 1 of 3"
+        ),
+        "{}",
+        o.stderr
+    );
+    assert_stored(&fake, &mission_items(f.mission("px4")), "px4", 1);
+}
+
+#[test]
+fn paper_fig3_through_30_percent_loss_in_seconds_with_the_default_timings() {
+    // The fake with its default 1.5 s re-request timer and the CLI's defaults:
+    // issue 18 measured 78 s and 83 s; the adaptive timeouts take seconds.
+    let f = fig3();
+    let fake = Fake::start(&["--flavor", "ardupilot", "--drop", "0.3", "--seed", "7"]);
+    let t = std::time::Instant::now();
+    let o = upload(&f.plan, &fake.url(), "ardupilot", &[]);
+    let n = mission_items(f.mission("ardupilot")).len();
+    assert_verified(&o, n);
+    assert!(t.elapsed() < Duration::from_secs(30), "{:?}", t.elapsed());
+}
+
+#[test]
+fn deadline_ends_every_link_command_with_exit_4() {
+    // Every answer of the fake is 300 ms late: no link command finishes within
+    // a 0.2 s deadline, however patient its transfer timings. A fresh fake per
+    // command (a late answer must not reach the next command's socket).
+    let f = fig3();
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("o.json");
+    let track = dir.path().join("t.csv");
+    let plan = f.plan.to_str().unwrap();
+    let (out, track) = (out.to_str().unwrap(), track.to_str().unwrap());
+    let cases: [(&str, Vec<&str>); 4] = [
+        ("upload", vec!["upload", plan]),
+        ("download", vec!["download", "-o", out]),
+        ("clear", vec!["clear"]),
+        ("fly", vec!["fly", plan, "--track", track]),
+    ];
+    for (name, mut args) in cases {
+        let fake = Fake::start(&["--flavor", "px4", "--delay-ms", "300"]);
+        let url = fake.url();
+        args.extend(["--connect", &url, "--deadline", "0.2"]);
+        let t = std::time::Instant::now();
+        let o = run_bin(&args, LIMIT);
+        assert_eq!(o.code, 4, "{name}: {}", o.stderr);
+        assert!(
+            o.stderr.contains(&format!(
+                "{name}: not finished within the deadline of 0.2 s (--deadline"
+            )),
+            "{name}: {}",
+            o.stderr
+        );
+        assert!(
+            t.elapsed() < Duration::from_secs(10),
+            "{name}: {:?}",
+            t.elapsed()
+        );
+        assert_eq!(fake.store()["uploads_completed"].as_u64(), Some(0));
+    }
+    // A deadline that is not a positive number of seconds is bad input.
+    let o = run_bin(
+        &[
+            "clear",
+            "--connect",
+            "udpout:127.0.0.1:9",
+            "--deadline",
+            "-1",
+        ],
+        LIMIT,
+    );
+    assert_eq!(o.code, 2, "{}", o.stderr);
+    assert!(o.stderr.contains("--deadline 0: must be"), "{}", o.stderr);
 }

@@ -353,3 +353,29 @@ where
     let args: Vec<OsString> = args.into_iter().map(|a| a.as_ref().to_owned()).collect();
     run_limited(&args, Some(limit)).ok()
 }
+
+/// A fake-autopilot store file (`--store FILE --load-store`) in `dir` holding
+/// a PX4 mission of 3 items whose item 1 has command 50000 and frame 99,
+/// neither in the MAVLink dialect (a vendor's own command).
+pub fn vendor_store(dir: &Path) -> PathBuf {
+    let lat = (HOME_LAT * 1e7) as i64;
+    let lon = (HOME_LON * 1e7) as i64;
+    let item = |seq: u16, frame: u8, command: u16, z: f64| {
+        serde_json::json!({
+            "seq": seq, "frame": frame, "command": command, "current": u8::from(seq == 0),
+            "autocontinue": 1, "param1": 1.5, "param2": 0.0, "param3": 0.0, "param4": 0.0,
+            "x": lat + i64::from(seq), "y": lon, "z": z, "mission_type": 0,
+        })
+    };
+    let doc = serde_json::json!({
+        "flavor": "px4",
+        "count": 3,
+        "items": [item(0, 3, 22, 20.0), item(1, 99, 50_000, 7.25), item(2, 3, 16, 20.0)],
+        "uploads_completed": 1,
+        "clears": 0,
+        "home": {"lat": HOME_LAT, "lon": HOME_LON, "alt": 280.0},
+    });
+    let p = dir.join("vendor-store.json");
+    std::fs::write(&p, doc.to_string()).unwrap();
+    p
+}

@@ -11,11 +11,11 @@ use crate::common;
 
 use std::time::{Duration, Instant};
 
-use common::{free_udp_port, key_file, Fake, HOME_LAT, HOME_LON};
+use common::{free_udp_port, key_file, vendor_store, Fake, HOME_LAT, HOME_LON};
 use isac_planner::link::{
     clear_mission, download_mission, upload_and_verify, upload_and_verify_with_progress,
-    upload_mission, Link, LinkAddress, LinkConfig, LinkError, Operation, TransferConfig,
-    TransferError,
+    upload_mission, upload_mission_with_progress, Link, LinkAddress, LinkConfig, LinkError,
+    Operation, ProgressEvent, TransferConfig, TransferError,
 };
 use isac_planner::mission::{Autopilot, MissionItem};
 use mavlink::dialects::ardupilotmega::MavMissionResult;
@@ -578,4 +578,127 @@ async fn signing_with_correct_key_succeeds() {
         let s = link.stats();
         assert_eq!(s.dropped_bad_signature, 0, "{s:?}");
     }
+}
+
+// --- issue 18: undecodable items, adaptive timeouts, restarts -----------------------
+
+#[tokio::test]
+async fn download_keeps_an_item_outside_the_dialect() {
+    // The vehicle holds command 50000 in frame 99 as item 1: it is kept with
+    // its numbers, not dropped and re-requested until the transfer gives up.
+    let dir = common::temp_dir();
+    let store = vendor_store(dir.path());
+    let store = store.to_str().unwrap();
+    let fake = Fake::start(&["--flavor", "px4", "--store", store, "--load-store"]);
+    let link = connect(&fake.url()).await;
+    let dl = download_mission(&link, &TransferConfig::default())
+        .await
+        .unwrap_or_else(|e| panic!("{e}\n{}", fake.log_tail()));
+    assert_eq!(dl.items.len(), 3);
+    let v = &dl.items[1];
+    assert_eq!((v.seq, v.command, v.frame), (1, 50_000, 99));
+    assert_eq!((v.param1, v.z), (1.5, 7.25));
+    assert_eq!(v.x, (HOME_LAT * 1e7) as i32 + 1);
+    assert_eq!((dl.items[0].command, dl.items[2].command), (22, 16));
+    assert_eq!(dl.stats.unknown_items, 1);
+    assert_eq!(dl.stats.resends, 0, "{:?}", dl.stats);
+    assert!(
+        link.stats().undecodable >= 1,
+        "the crate could not decode it"
+    );
+}
+
+#[tokio::test]
+async fn adaptive_upload_through_30_percent_loss_with_the_spec_timings_of_the_vehicle() {
+    // The fake re-requests after its default 1.5 s and cancels after 5: with
+    // the fixed 1.5 s each loss cost seconds (issue 18: 78 s for 65 items);
+    // the adaptive timeout makes it round trips. 24 items, two seeds per flavour.
+    for (flavor, seed) in [
+        (Autopilot::Ardupilot, "1"),
+        (Autopilot::Ardupilot, "2"),
+        (Autopilot::Px4, "3"),
+        (Autopilot::Px4, "4"),
+    ] {
+        let t = upload_verify_case(
+            flavor,
+            24,
+            &["--drop", "0.3", "--seed", seed],
+            &TransferConfig::default(),
+        )
+        .await;
+        assert!(t < Duration::from_secs(8), "{flavor:?} seed {seed}: {t:?}");
+    }
+}
+
+#[tokio::test]
+async fn vehicle_cancels_mid_upload_and_the_upload_restarts() {
+    // The fake ends the first two attempts with OPERATION_CANCELLED when item
+    // 3 is due: two restarts, reported as progress events, then verified.
+    for flavor in BOTH {
+        let fake = Fake::start(&[
+            "--flavor",
+            flavor_arg(flavor),
+            "--cancel-at",
+            "3",
+            "--cancel-times",
+            "2",
+        ]);
+        let link = connect(&fake.url()).await;
+        let items = mission(8, flavor);
+        let mut seen = Vec::new();
+        let r =
+            upload_and_verify_with_progress(&link, &items, &TransferConfig::default(), &mut |p| {
+                seen.push(p)
+            })
+            .await
+            .unwrap_or_else(|e| panic!("{flavor:?}: {e}\n{}", fake.log_tail()));
+        assert_eq!(r.upload.stats.restarts, 2);
+        let restarts: Vec<_> = seen
+            .iter()
+            .filter_map(|p| match p.event {
+                ProgressEvent::Restarted(r) => Some((p.op, r.attempt, r.max, r.cause, r.done)),
+                ProgressEvent::Items => None,
+            })
+            .collect();
+        let cancelled = MavMissionResult::MAV_MISSION_OPERATION_CANCELLED;
+        assert_eq!(
+            restarts,
+            [
+                (Operation::Upload, 1, 3, cancelled, 3),
+                (Operation::Upload, 2, 3, cancelled, 3)
+            ]
+        );
+        assert_stored(&fake, &items, flavor);
+        assert_eq!(fake.store()["uploads_completed"].as_u64(), Some(1));
+    }
+}
+
+#[tokio::test]
+async fn vehicle_that_keeps_cancelling_is_refused_after_three_restarts() {
+    let fake = Fake::start(&["--flavor", "px4", "--cancel-at", "2", "--cancel-times", "9"]);
+    let link = connect(&fake.url()).await;
+    let mut restarts = 0;
+    let e = upload_mission_with_progress(
+        &link,
+        &mission(5, Autopilot::Px4),
+        &TransferConfig::default(),
+        &mut |p| restarts += usize::from(matches!(p.event, ProgressEvent::Restarted(_))),
+    )
+    .await
+    .unwrap_err();
+    assert_eq!(restarts, 3);
+    assert_eq!(e.exit_code(), 5, "{e}");
+    assert!(
+        matches!(
+            e,
+            LinkError::Rejected {
+                op: Operation::Upload,
+                source: TransferError::Rejected {
+                    result: MavMissionResult::MAV_MISSION_OPERATION_CANCELLED
+                }
+            }
+        ),
+        "{e}"
+    );
+    assert_eq!(fake.store()["uploads_completed"].as_u64(), Some(0));
 }
