@@ -673,7 +673,7 @@ fn deadline_ends_every_link_command_with_exit_4() {
             "--connect",
             "udpout:127.0.0.1:9",
             "--deadline",
-            "-1",
+            "0",
         ],
         LIMIT,
     );
