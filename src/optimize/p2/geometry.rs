@@ -15,11 +15,11 @@ use crate::scenario::Scenario;
 /// The fixed geometry of one P2 instance.
 #[derive(Debug, Clone)]
 pub struct Geometry {
-    /// H̄_k[n] = h_k h_kᴴ / σ².
+    /// H̄_k\[n\] = h_k h_kᴴ / σ².
     pub hbar: Vec<Vec<CMat>>,
-    /// h_k[n] (for rates of extracted beams).
+    /// h_k\[n\] (for rates of extracted beams).
     pub h: Vec<Vec<CVec>>,
-    /// Candidate targets per slot with G_e[n] = c_e(q) a aᴴ, so the slot's SNR is Tr(W G).
+    /// Candidate targets per slot with G_e\[n\] = c_e(q) a aᴴ, so the slot's SNR is Tr(W G).
     pub candidates: Vec<Vec<(usize, CMat)>>,
 }
 
@@ -110,7 +110,7 @@ pub fn check_rates_reachable(sc: &Scenario, geo: &Geometry) -> Result<()> {
             .sum::<f64>()
             / n;
         if best < u.min_rate_bps_hz {
-            return Err(Error::Infeasible(format!(
+            return Err(Error::NotFound(format!(
                 "user {}: needs an average {} bps/Hz, but even all of P_max = {} W on it alone in every slot gives only {:.4} bps/Hz on this trajectory",
                 u.name,
                 u.min_rate_bps_hz,
