@@ -331,7 +331,8 @@ mod tests {
         };
         assert_eq!(e.exit_code(), 1);
         assert!(
-            e.to_string().starts_with("no feasible plan found by proposed: u2 short"),
+            e.to_string()
+                .starts_with("no feasible plan found by proposed: u2 short"),
             "{e}"
         );
         assert_eq!(Error::Cancelled.exit_code(), 1);

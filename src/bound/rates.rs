@@ -120,7 +120,9 @@ pub fn max_average_rate(sc: &Scenario, u: &crate::scenario::User) -> f64 {
 
 fn max_average_rate_with(sc: &Scenario, rel: &Relaxed, u: &crate::scenario::User) -> f64 {
     let gains = user_gains(sc, rel, u);
-    gains.iter().map(|g| (g * rel.p_max).ln_1p()).sum::<f64>() / std::f64::consts::LN_2 / gains.len().max(1) as f64
+    gains.iter().map(|g| (g * rel.p_max).ln_1p()).sum::<f64>()
+        / std::f64::consts::LN_2
+        / gains.len().max(1) as f64
 }
 
 /// One sentence per user whose rate no plan reaches ([`max_average_rate`]

@@ -22,7 +22,11 @@ pub(crate) fn min_flying_slots(len: f64, v_max: f64, dt: f64) -> usize {
 /// shortest such path, [`min_tour_length`] with one disc), which takes at
 /// least ⌈L_e / (v_max·δt)⌉ flying slots, and with its n_e hover slots that
 /// is more than N.
-pub(crate) fn unreachable_targets(sc: &Scenario, rel: &Relaxed, hover_slots: &[usize]) -> Vec<String> {
+pub(crate) fn unreachable_targets(
+    sc: &Scenario,
+    rel: &Relaxed,
+    hover_slots: &[usize],
+) -> Vec<String> {
     let n = sc.n_slots();
     let dt = sc.dt();
     sc.targets
@@ -39,11 +43,7 @@ pub(crate) fn unreachable_targets(sc: &Scenario, rel: &Relaxed, hover_slots: &[u
                     "target {} at {:?} is out of reach within T = {} s: start → its hover disc \
                      (radius {} m) → end is ≥ {len:.1} m, ≥ {slots} slots at v_max = {} m/s, \
                      plus {ne} sensing slot(s), N = {n} (C4, C7, C8, C10)",
-                    t.name,
-                    t.position,
-                    sc.mission.duration_s,
-                    t.hover_radius_m,
-                    sc.uav.v_max_mps
+                    t.name, t.position, sc.mission.duration_s, t.hover_radius_m, sc.uav.v_max_mps
                 )
             })
         })
@@ -82,7 +82,11 @@ mod tests {
         let rel = relaxed(&sc);
         let why = unreachable_targets(&sc, &rel, &[1, 1]);
         assert_eq!(why.len(), 1, "{why:?}");
-        assert!(why[0].starts_with("target t2 at [350.0, -800.0] is out of reach within T = 55 s"), "{}", why[0]);
+        assert!(
+            why[0].starts_with("target t2 at [350.0, -800.0] is out of reach within T = 55 s"),
+            "{}",
+            why[0]
+        );
         assert!(why[0].contains("v_max = 15 m/s"), "{}", why[0]);
         // On paper-fig3 itself every target is within reach.
         let sc = fig3();

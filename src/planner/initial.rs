@@ -92,7 +92,10 @@ pub fn initial_candidates(sc: &Scenario, observer: &dyn Observer) -> Result<Vec<
         Err(Error::Cancelled) => failures.push((kind, Error::Cancelled)),
         Err(e) => failures.push((kind, e)),
     };
-    consider(InitialKind::StraightViaTargets, heuristic_decision(sc, Via::Targets));
+    consider(
+        InitialKind::StraightViaTargets,
+        heuristic_decision(sc, Via::Targets),
+    );
     // Legs lengthened into arcs near the power-minimising speed.
     consider(
         InitialKind::Arcs { speed_mps: v_star },

@@ -269,7 +269,7 @@ async fn fly(
     };
     rec.csv.write_record(TRACK_HEADER).map_err(|e| rec.io(e))?;
     deadline
-        .run(async { Ok(start_mission(&l, &mut rx, l.vehicle().flavor).await?) })
+        .run(start_mission(&l, &mut rx, l.vehicle().flavor))
         .await?;
     if !quiet {
         println!(
