@@ -13,6 +13,7 @@
 //! `RUSTC_BOOTSTRAP=1 cargo fuzz run transfer --sanitizer none`.
 
 #![no_main]
+#![allow(deprecated)] // the legacy MISSION_REQUEST is fed on purpose
 
 use std::time::Duration;
 
@@ -264,10 +265,18 @@ where
     for step in &input.steps {
         check_out(&out, &mut model);
         let before = m.outcome().cloned();
-        out = match message(step) {
+        let fed = match step {
+            Step::Tick(_) => None,
+            // Bytes that do not parse as a mission message: nothing arrives.
+            _ => match message(step) {
+                Some(f) => Some(f),
+                None => continue,
+            },
+        };
+        out = match fed {
             None => {
-                let Step::Tick(dt) = step else { unreachable!() };
-                let next = now + Duration::from_millis(u64::from(*dt));
+                let dt = if let Step::Tick(dt) = step { *dt } else { 0 };
+                let next = now + Duration::from_millis(u64::from(dt));
                 if let Some(d) = m.next_deadline() {
                     if next < d {
                         assert!(m.on_tick(next).is_empty(), "a tick before the deadline acted");
