@@ -280,7 +280,7 @@ where
                 if let Some(d) = m.next_deadline() {
                     if next < d {
                         assert!(m.on_tick(next).is_empty(), "a tick before the deadline acted");
-                        assert_eq!(m.outcome().cloned(), before);
+                        assert_eq!(same(m.outcome()), same(before.as_ref()));
                     }
                 }
                 now = next;
@@ -334,7 +334,7 @@ where
             }
         };
         if let Some(b) = &before {
-            assert_eq!(m.outcome(), Some(b), "the outcome changed");
+            assert_eq!(same(m.outcome()), same(Some(b)), "the outcome changed");
             assert!(out.is_empty(), "sent after the end: {out:?}");
         }
         let (done, total) = m.progress();
@@ -348,6 +348,12 @@ where
         m.on_tick(now + patience + Duration::from_millis(1));
         assert!(m.outcome().is_some(), "no outcome one tick past the patience");
     }
+}
+
+/// An outcome as text, for comparisons: items carry NaN params (PX4's
+/// "unused"), which `==` never finds equal to themselves.
+fn same<T: std::fmt::Debug>(o: Option<&T>) -> String {
+    format!("{o:?}")
 }
 
 fn check_out(out: &[MavMessage], model: &mut Model) {
