@@ -97,6 +97,11 @@ def parse_args(argv=None) -> argparse.Namespace:
                    help="upload: re-requests before the transfer is aborted")
     p.add_argument("--refuse-arming", action="store_true",
                    help="answer every arm command MAV_RESULT_DENIED (pre-arm checks failing)")
+    p.add_argument("--cancel-at", type=int, default=None, metavar="ITEM",
+                   help="upload: end the transfer with MISSION_ACK(OPERATION_CANCELLED) when item ITEM "
+                        "is due, as the vehicle's own timeouts would (the first --cancel-times uploads)")
+    p.add_argument("--cancel-times", type=int, default=1, metavar="K",
+                   help="with --cancel-at: how many upload attempts are cancelled")
     p.add_argument("--sysid", type=int, default=1)
     p.add_argument("--compid", type=int, default=1)
     p.add_argument("--log", metavar="FILE", default=None, help="log here instead of stderr")

@@ -24,7 +24,7 @@ use tokio::task::JoinHandle;
 use crate::link::address::LinkAddress;
 use crate::link::error::LinkError;
 use crate::link::hints::{no_heartbeat_hint, HeartbeatWait};
-use crate::link::receive::{receive_loop, Conn, Reception};
+use crate::link::receive::{receive_loop, Conn, Inbound, Reception};
 use crate::link::stats::{Counters, LinkStats};
 use crate::link::telemetry::{Heartbeats, Messages, Subscriber, VehicleFilter, VehicleInfo};
 use crate::mission::Autopilot;
@@ -119,7 +119,7 @@ impl Sender {
 pub struct Link {
     address: LinkAddress,
     sender: Arc<Sender>,
-    rx: Mutex<mpsc::Receiver<(MavHeader, MavMessage)>>,
+    rx: Mutex<mpsc::Receiver<(MavHeader, Inbound)>>,
     vehicle: VehicleInfo,
     counters: Arc<Counters>,
     heartbeats: Arc<Heartbeats>,
@@ -127,6 +127,8 @@ pub struct Link {
     closed: watch::Receiver<bool>,
     telemetry: Arc<Subscriber>,
     tasks: Vec<JoinHandle<()>>,
+    /// The smoothed round trip the latest transfer measured.
+    round_trip: std::sync::Mutex<Option<Duration>>,
 }
 
 impl std::fmt::Debug for Link {
@@ -271,6 +273,7 @@ impl Link {
             closed: closed_rx,
             telemetry,
             tasks,
+            round_trip: std::sync::Mutex::new(None),
         })
     }
 
@@ -304,13 +307,24 @@ impl Link {
         self.heartbeats.since_last()
     }
 
+    /// The smoothed round trip the latest transfer on this link measured
+    /// (the next transfer's resend timeout starts from it).
+    pub fn round_trip(&self) -> Option<Duration> {
+        *self.round_trip.lock().unwrap_or_else(|e| e.into_inner())
+    }
+
+    /// Records a transfer's smoothed round trip.
+    pub(crate) fn set_round_trip(&self, rtt: Duration) {
+        *self.round_trip.lock().unwrap_or_else(|e| e.into_inner()) = Some(rtt);
+    }
+
     /// Whether the reception side ended (TCP peer closed the connection).
     pub fn is_closed(&self) -> bool {
         *self.closed.borrow()
     }
 
     /// The queue of mission-protocol messages (one transfer at a time holds it).
-    pub(crate) fn mission_messages(&self) -> &Mutex<mpsc::Receiver<(MavHeader, MavMessage)>> {
+    pub(crate) fn mission_messages(&self) -> &Mutex<mpsc::Receiver<(MavHeader, Inbound)>> {
         &self.rx
     }
 

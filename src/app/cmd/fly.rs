@@ -42,7 +42,7 @@ use mavlink::MavHeader;
 
 use super::fly_track::TrackFile;
 use super::upload::send_mission;
-use super::vehicle::{block_on, link_config, transfer_config, vehicle_autopilot};
+use super::vehicle::{block_on, link_config, transfer_config, vehicle_autopilot, Deadline};
 use crate::app::args::FlyArgs;
 use crate::app::error::AppError;
 use crate::app::progress::flight_bar;
@@ -215,7 +215,11 @@ async fn fly(
     csv: TrackFile,
     quiet: bool,
 ) -> Result<(Stop, Recorder, Mission), AppError> {
-    let l = Link::connect(link_config(&a.link, a.autopilot)?).await?;
+    // --deadline bounds the link part: up to the mission start, not the flight.
+    let deadline = Deadline::start(&a.link, "fly")?;
+    let l = deadline
+        .run(async { Ok(Link::connect(link_config(&a.link, a.autopilot)?).await?) })
+        .await?;
     let autopilot = match a.autopilot {
         Some(ap) => ap,
         None => vehicle_autopilot(l.vehicle())?,
@@ -226,7 +230,9 @@ async fn fly(
         build_mission(plan, &mission_options(a, autopilot))?
     };
     let mut rx = l.subscribe();
-    send_mission(&l, &mission, cfg, true, quiet).await?;
+    deadline
+        .run(send_mission(&l, &mission, cfg, true, quiet))
+        .await?;
     let items = mission.items.len();
     let mut rec = Recorder {
         origin: plan.origin.clone(),
@@ -245,7 +251,9 @@ async fn fly(
         bar: flight_bar(items, quiet),
         items,
     };
-    start_mission(&l, &mut rx, l.vehicle().flavor).await?;
+    deadline
+        .run(start_mission(&l, &mut rx, l.vehicle().flavor))
+        .await?;
     if !quiet {
         println!(
             "mission started: recording the track to {}",
