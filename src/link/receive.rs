@@ -51,8 +51,8 @@ pub(crate) struct Reception {
 /// What the reception task hands to a transfer.
 #[derive(Debug, Clone)]
 pub(crate) enum Inbound {
-    /// A decoded mission-protocol message.
-    Message(MavMessage),
+    /// A decoded mission-protocol message (boxed: it is far larger than a raw item).
+    Message(Box<MavMessage>),
     /// A mission item the dialect cannot decode (unknown command, frame or
     /// mission type), as raw numbers.
     RawItem(RawItem),
@@ -169,7 +169,7 @@ fn dispatch(ctx: &Reception, header: MavHeader, msg: MavMessage, signed: bool) {
             .on_heartbeat(&header, hb, signed, &ctx.counters);
     }
     if is_mission_message(&msg) {
-        to_transfer(ctx, header, Inbound::Message(msg));
+        to_transfer(ctx, header, Inbound::Message(Box::new(msg)));
     } else if !ctx.telemetry.forward(header, msg) {
         bump(&ctx.counters.queue_overflow);
     }
