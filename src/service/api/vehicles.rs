@@ -224,12 +224,7 @@ pub async fn mission_start(
     State(s): State<AppState>,
     name: Result<Path<String>, PathRejection>,
 ) -> Result<Response, ApiError> {
-    let Path(name) = name.map_err(path_rejection)?;
-    let v = vehicle_or_404(&s, &name)?;
-    connected(v)?;
-    let id = new_id();
-    let cmd = Command::Start { id: id.clone() };
-    request(v, new_action(&id, &name, "start"), cmd, id)
+    mission_command(&s, name, "start", |id| Command::Start { id })
 }
 
 /// Clears the vehicle's mission.
@@ -242,10 +237,20 @@ pub async fn mission_clear(
     State(s): State<AppState>,
     name: Result<Path<String>, PathRejection>,
 ) -> Result<Response, ApiError> {
+    mission_command(&s, name, "clear", |id| Command::Clear { id })
+}
+
+/// A mission command (`kind` "start" or "clear") for the vehicle named in
+/// the path: recorded as an action and handed to its link task.
+fn mission_command(
+    s: &AppState,
+    name: Result<Path<String>, PathRejection>,
+    kind: &str,
+    command: impl FnOnce(String) -> Command,
+) -> Result<Response, ApiError> {
     let Path(name) = name.map_err(path_rejection)?;
-    let v = vehicle_or_404(&s, &name)?;
+    let v = vehicle_or_404(s, &name)?;
     connected(v)?;
     let id = new_id();
-    let cmd = Command::Clear { id: id.clone() };
-    request(v, new_action(&id, &name, "clear"), cmd, id)
+    request(v, new_action(&id, &name, kind), command(id.clone()), id)
 }
