@@ -1,33 +1,58 @@
 #!/usr/bin/env bash
-# Runs every cargo-fuzz target in fuzz/ for SECONDS each (default 20):
-#   scripts/fuzz.sh [SECONDS]
-# Installs cargo-fuzz from crates.io when it is missing. Works on the
-# stable toolchain: `--sanitizer none` needs no sanitizer runtime (and makes
-# cargo-fuzz pass no -Z flag); RUSTC_BOOTSTRAP=1 is set as in every run
-# measured (README, "Fuzzing"). The first build takes long (every
-# dependency again, instrumented). One target by hand:
-#   cd fuzz && RUSTC_BOOTSTRAP=1 cargo fuzz run --sanitizer none scenario
-# Each run reads the committed seeds in fuzz/corpus/TARGET and keeps what
-# it finds in fuzz/work/TARGET (ignored by git), so the committed corpus
-# stays the seeds; a crash is written to fuzz/artifacts/TARGET and fails
-# the script.
+# Builds the fuzz targets of fuzz/ with libFuzzer's coverage instrumentation
+# and runs each for SECONDS (default 20), two at a time (issue 18):
+#   scripts/fuzz.sh [SECONDS] [TARGET...]
+# No cargo-fuzz and no nightly: fuzz/ is a member of the project's workspace,
+# built with the dev profile in target/, and scripts/fuzz-rustc.sh (as
+# RUSTC_WORKSPACE_WRAPPER) adds the coverage flags cargo-fuzz passes with
+# `--sanitizer none` to this project's own crates only, so the dependencies
+# the test build compiled are reused (about two minutes of build after
+# `cargo test`). The binaries are target/debug/TARGET (libFuzzer's own
+# command line: `target/debug/scenario -help=1`).
+# Each run reads the committed seeds in fuzz/corpus/TARGET and keeps what it
+# finds in fuzz/work/TARGET (ignored by git), so the committed corpus stays
+# the seeds; a crash is written to fuzz/artifacts/TARGET/ and fails the
+# script, with the log's end on stderr. Executions per second are printed.
 set -euo pipefail
-cd "$(dirname "$0")/../fuzz"
+root="$(cd "$(dirname "$0")/.." && pwd)"
+cd "$root"
 secs="${1:-20}"
-if ! cargo fuzz --version >/dev/null 2>&1; then
-    cargo install cargo-fuzz --locked
+shift || true
+if [ "$#" -gt 0 ]; then
+    targets=("$@")
+else
+    mapfile -t targets < <(sed -n 's/^name = "\(.*\)"$/\1/p' fuzz/Cargo.toml | grep -v '^isac-planner-fuzz$')
 fi
-export RUSTC_BOOTSTRAP=1
-targets=$(cargo fuzz list)
-cargo fuzz build --sanitizer none
-for t in $targets; do
-    mkdir -p "work/$t"
-    echo "fuzz: $t for ${secs} s"
-    if ! cargo fuzz run --sanitizer none "$t" "work/$t" "corpus/$t" -- \
-        -max_total_time="$secs" -print_final_stats=1 -max_len=131072 >"work/$t.log" 2>&1; then
-        tail -n 40 "work/$t.log" >&2
-        echo "fuzz: $t failed; the input is in fuzz/artifacts/$t, the log in fuzz/work/$t.log" >&2
-        exit 1
+RUSTC_WORKSPACE_WRAPPER="$root/scripts/fuzz-rustc.sh" \
+    cargo build --quiet -p isac-planner-fuzz --bins
+
+run_one() {
+    local t="$1"
+    mkdir -p "fuzz/work/$t" "fuzz/artifacts/$t"
+    if ! "target/debug/$t" "fuzz/work/$t" "fuzz/corpus/$t" \
+        -max_total_time="$secs" -print_final_stats=1 -max_len=131072 \
+        -artifact_prefix="fuzz/artifacts/$t/" >"fuzz/work/$t.log" 2>&1; then
+        tail -n 40 "fuzz/work/$t.log" >&2
+        echo "fuzz: $t failed; the input is in fuzz/artifacts/$t/, the log in fuzz/work/$t.log" >&2
+        return 1
     fi
-    grep -E "^stat::(number_of_executed_units|average_exec_per_sec)|^#[0-9]+ +DONE" "work/$t.log" || true
+    local execs rate
+    execs=$(sed -n 's/^stat::number_of_executed_units: *//p' "fuzz/work/$t.log")
+    rate=$(sed -n 's/^stat::average_exec_per_sec: *//p' "fuzz/work/$t.log")
+    echo "fuzz: $t clean for ${secs} s: ${execs} executions, ${rate} per second"
+}
+
+failed=0
+pids=()
+for t in "${targets[@]}"; do
+    run_one "$t" &
+    pids+=("$!")
+    if [ "${#pids[@]}" -ge 2 ]; then
+        wait "${pids[0]}" || failed=1
+        pids=("${pids[@]:1}")
+    fi
 done
+for p in "${pids[@]}"; do
+    wait "$p" || failed=1
+done
+exit "$failed"

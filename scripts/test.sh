@@ -4,7 +4,7 @@
 # (the library's unit tests, the one integration-test binary tests/it that
 # drives the built binary and the fake autopilot, and the benches' smoke
 # runs), schemathesis against `serve`'s OpenAPI document, and the fake
-# autopilot's own pytest suite.
+# autopilot's own pytest suite, and a 20-second fuzz run of every fuzz target.
 #
 # `cargo clippy --all-targets -- -D warnings` is not run here: it needs its
 # own (check-mode) build of every dependency, which took longer than the
@@ -23,11 +23,10 @@ cargo test --tests --benches
 # target/; ~35 s to install on a fresh machine, ~12 s to run).
 scripts/api-check.sh
 sitl/.venv/bin/python -m pytest sitl -q
-# The fuzz targets' checks already ran above on the committed corpus
-# (tests/it/fuzz_corpus.rs). Fuzzing itself needs cargo-fuzz and a second,
-# instrumented build of every dependency, far more than this script's
-# 15-minute budget on a fresh 2-core machine (README, "Fuzzing"): opt in
-# with FUZZ_SECONDS=20 scripts/test.sh.
-if [ -n "${FUZZ_SECONDS:-}" ]; then
-    scripts/fuzz.sh "$FUZZ_SECONDS"
+# Fuzzing (issue 18): every target of fuzz/ for FUZZ_SECONDS (default 20)
+# each, two at a time, on the committed corpus; the instrumented build
+# reuses the dependencies above (about two minutes). FUZZ_SECONDS=0 skips it
+# (the committed corpus was replayed above by tests/it/fuzz_corpus.rs).
+if [ "${FUZZ_SECONDS:-20}" != 0 ]; then
+    scripts/fuzz.sh "${FUZZ_SECONDS:-20}"
 fi

@@ -1,4 +1,4 @@
-//! cargo-fuzz target: `checks/mission_files.rs` on every input.
+//! libFuzzer target (scripts/fuzz.sh): `checks/mission_files.rs` on every input.
 #![no_main]
 
 #[path = "../checks/mission_files.rs"]

@@ -1,4 +1,4 @@
-//! cargo-fuzz target: `checks/plan_reader.rs` on every input.
+//! libFuzzer target (scripts/fuzz.sh): `checks/plan_reader.rs` on every input.
 #![no_main]
 
 #[path = "../checks/plan_reader.rs"]

@@ -1,4 +1,4 @@
-//! cargo-fuzz target: `checks/scenario.rs` on every input.
+//! libFuzzer target (scripts/fuzz.sh): `checks/scenario.rs` on every input.
 #![no_main]
 
 #[path = "../checks/scenario.rs"]

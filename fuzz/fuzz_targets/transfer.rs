@@ -10,7 +10,7 @@
 //! the items that arrived for the latest count, in order; and the machine
 //! always ends by itself: one tick past its patience ends it.
 //!
-//! `RUSTC_BOOTSTRAP=1 cargo fuzz run transfer --sanitizer none`.
+//! `scripts/fuzz.sh 20 transfer`.
 
 #![no_main]
 #![allow(deprecated)] // the legacy MISSION_REQUEST is fed on purpose
@@ -47,9 +47,18 @@ enum Step {
     Count { count: u16, bad: Bad },
     /// An item (`MISSION_ITEM_INT`, or undecodable and passed as raw numbers
     /// when its command or frame is not in the dialect).
-    Item { seq: u16, command: u16, frame: u8, bad: Bad },
+    Item {
+        seq: u16,
+        command: u16,
+        frame: u8,
+        bad: Bad,
+    },
     /// A mission message parsed from arbitrary payload bytes.
-    Bytes { pick: u8, payload: Vec<u8>, bad: Bad },
+    Bytes {
+        pick: u8,
+        payload: Vec<u8>,
+        bad: Bad,
+    },
 }
 
 /// What may be wrong with a message: another sender, addressed to another
@@ -180,8 +189,9 @@ fn message(step: &Step) -> Option<(MavHeader, Fed)> {
         }
         Step::Ack { result, bad } => {
             let p = [bad.target(), 190, result, bad.mission_type() as u8];
-            let m = MavMessage::parse(MavlinkVersion::V2, 47, &p)
-                .unwrap_or_else(|_| ack_message(bad.target(), 190, MavMissionResult::MAV_MISSION_ERROR));
+            let m = MavMessage::parse(MavlinkVersion::V2, 47, &p).unwrap_or_else(|_| {
+                ack_message(bad.target(), 190, MavMissionResult::MAV_MISSION_ERROR)
+            });
             (Fed::Msg(m), bad)
         }
         Step::Count { count, bad } => (
@@ -279,7 +289,10 @@ where
                 let next = now + Duration::from_millis(u64::from(dt));
                 if let Some(d) = m.next_deadline() {
                     if next < d {
-                        assert!(m.on_tick(next).is_empty(), "a tick before the deadline acted");
+                        assert!(
+                            m.on_tick(next).is_empty(),
+                            "a tick before the deadline acted"
+                        );
                         assert_eq!(same(m.outcome()), same(before.as_ref()));
                     }
                 }
@@ -346,7 +359,10 @@ where
     if m.outcome().is_none() {
         let patience = cfg.timeout * (cfg.count_retries.max(cfg.item_retries) + 1);
         m.on_tick(now + patience + Duration::from_millis(1));
-        assert!(m.outcome().is_some(), "no outcome one tick past the patience");
+        assert!(
+            m.outcome().is_some(),
+            "no outcome one tick past the patience"
+        );
     }
 }
 
@@ -373,16 +389,27 @@ trait Outcome {
 impl Outcome for () {
     fn check(&self, accepted: bool, model: &Model, _out: &[MavMessage]) {
         assert!(accepted, "success without the vehicle's ACCEPTED ack");
-        assert!(model.sent.iter().all(|&s| s), "success before every item was sent");
+        assert!(
+            model.sent.iter().all(|&s| s),
+            "success before every item was sent"
+        );
     }
 }
 
 impl Outcome for Vec<MissionItem> {
     fn check(&self, _accepted: bool, model: &Model, out: &[MavMessage]) {
-        assert_eq!(Some(self.len()), model.count.map(usize::from), "items vs count");
+        assert_eq!(
+            Some(self.len()),
+            model.count.map(usize::from),
+            "items vs count"
+        );
         for (i, it) in self.iter().enumerate() {
             assert_eq!(usize::from(it.seq), i);
-            assert_eq!(model.fed[i], Some((it.command, it.frame)), "item {i} never arrived");
+            assert_eq!(
+                model.fed[i],
+                Some((it.command, it.frame)),
+                "item {i} never arrived"
+            );
         }
         assert!(
             matches!(out, [MavMessage::MISSION_ACK(a)] if a.mavtype == MavMissionResult::MAV_MISSION_ACCEPTED),

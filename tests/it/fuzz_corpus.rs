@@ -1,4 +1,4 @@
-//! The fuzz targets' checks (`fuzz/checks/`, the same code the cargo-fuzz
+//! The fuzz targets' checks (`fuzz/checks/`, the same code the libFuzzer
 //! targets run) on every committed input of `fuzz/corpus/TARGET`: the
 //! seeds, and every input a fuzz run found worth keeping once it is copied
 //! there. A replay costs nothing beyond this test binary; the fuzzing
