@@ -21,6 +21,7 @@ use crate::model::power::min_power_speed;
 use crate::model::sensing::snr_scale;
 use crate::model::CVec;
 use crate::optimize::geometry::{direction, point, vec2};
+use crate::optimize::schedule::{scheduled_beams, Grouping};
 use crate::scenario::Scenario;
 
 /// Which points the heuristic path visits between start and end.
@@ -701,8 +702,12 @@ impl<'a> Legs<'a> {
 
 /// Beamformers for a fixed trajectory: in sensing slots, the whole
 /// covariance c·R_d on the beam of the user it serves best; elsewhere
-/// maximum-ratio beams w_k = √p_k h_k/‖h_k‖ with per-user powers p_k raised
-/// until every average rate meets R_min with a 1 % margin (C2), within C1.
+/// maximum-ratio beams w_k = √p_k h_k/‖h_k‖ for every user in every slot,
+/// with per-user powers p_k raised until every average rate meets R_min
+/// with a 1 % margin (C2), within C1. Where those fall short (nearly
+/// parallel channels: the users' beams interfere), beams by scheduling
+/// ([`scheduled_beams`]: the users served in turn, zero-forcing among the
+/// separable ones in a slot) on the same trajectory and sensing beams.
 pub fn heuristic_beams(sc: &Scenario, traj: &Trajectory) -> Result<Vec<Vec<CVec>>> {
     let mrt = MaxRatio::new(sc, traj)?;
     let target: Vec<f64> = sc
@@ -711,10 +716,12 @@ pub fn heuristic_beams(sc: &Scenario, traj: &Trajectory) -> Result<Vec<Vec<CVec>
         .map(|u| u.min_rate_bps_hz * 1.01 + 1e-6)
         .collect();
     let (p, met) = mrt.powers(&target);
-    if !met || p.iter().sum::<f64>() > sc.p_max_w() {
-        return Err(mrt.shortfall(&p));
+    if met && p.iter().sum::<f64>() <= sc.p_max_w() {
+        return Ok(mrt.build(&p));
     }
-    Ok(mrt.build(&p))
+    let why = mrt.shortfall(&p);
+    scheduled_beams(sc, &mrt.chans, &mrt.fixed, Grouping::ZeroForcing)
+        .map_err(|e| Error::NotFound(format!("{why}; {e}")))
 }
 
 /// The maximum-ratio beams of a trajectory for given per-user powers: the
@@ -811,7 +818,10 @@ impl<'a> MaxRatio<'a> {
     /// The powers, user by user, each the least (bisection in [0, P_max])
     /// that meets its `target` rate with the others' current powers, in
     /// rounds until no power changes and every rate meets R_min (at most
-    /// 200 rounds); with whether the rates were met.
+    /// 200 rounds); with whether the rates were met. From p = 0 the rounds
+    /// only raise powers (more interference needs more power: Yates's
+    /// standard interference function), so a user at P_max short of its
+    /// rate, or Σ p > P_max (C1), ends the rounds unmet at once.
     fn powers(&self, target: &[f64]) -> (Vec<f64>, bool) {
         let sc = self.sc;
         let k = sc.k();
@@ -838,6 +848,9 @@ impl<'a> MaxRatio<'a> {
                     }
                 }
                 p[kk] = hi;
+                if lo >= p_max * (1.0 - 1e-12) || p.iter().sum::<f64>() > p_max {
+                    return (p, false);
+                }
             }
             let beams = self.build(&p);
             met = (0..k)

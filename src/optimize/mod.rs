@@ -8,6 +8,7 @@ pub mod geometry;
 pub mod heuristic;
 pub mod p2;
 pub mod p4;
+pub mod schedule;
 pub mod termination;
 pub mod zero_forcing;
 

@@ -14,40 +14,20 @@
 //!   problem), with λ found by bisection on the rate; N_n = σ² (no
 //!   interference: zero-forcing, and no sensing beam where users are served).
 
-use nalgebra::DMatrix;
 use num_complex::Complex64;
 
 use crate::error::{Error, Result};
 use crate::model::channel::{steering_vector_cos, user_channel};
-use crate::model::{CMat, CVec};
+use crate::model::CVec;
 use crate::optimize::heuristic::hover_slots;
+use crate::optimize::schedule::{scheduled_beams, Grouping};
 use crate::scenario::Scenario;
 
 /// Relative rate margin of the allocation (so the exact evaluator's check
 /// holds after rounding).
 const RATE_MARGIN: f64 = 1e-6;
 
-/// The zero-forcing directions f_k at one position (columns of H(HᴴH)⁻¹),
-/// None where the channels are (numerically) linearly dependent: the Gram
-/// matrix's smallest eigenvalue below 1e-9 of its largest. (A ULA sees only
-/// cos θ: two users at the same angle of departure have parallel channels.)
-pub fn zf_directions(h: &[CVec]) -> Option<Vec<CVec>> {
-    let m = h.first()?.len();
-    let k = h.len();
-    let hm = CMat::from_fn(m, k, |i, j| h[j][i]);
-    let gram: DMatrix<Complex64> = hm.adjoint() * &hm;
-    let eig = nalgebra::SymmetricEigen::new(gram.clone());
-    let (lo, hi) = eig
-        .eigenvalues
-        .iter()
-        .fold((f64::INFINITY, 0.0f64), |(a, b), &l| (a.min(l), b.max(l)));
-    if lo.is_nan() || lo <= 1e-9 * hi {
-        return None;
-    }
-    let inv = gram.try_inverse()?;
-    let f = &hm * inv;
-    Some((0..k).map(|j| f.column(j).into_owned()).collect())
-}
+pub use crate::optimize::schedule::zf_directions;
 
 /// Water-filling powers p_n = (λ/c_n − N_n)⁺ meeting (1/N) Σ log2(1 + p_n/N_n) ≥ r.
 pub fn water_fill(cost: &[f64], noise: &[f64], r: f64) -> Option<Vec<f64>> {
@@ -105,11 +85,6 @@ pub fn zf_beams(
         )));
     }
     let sp = sc.uav.antenna_spacing_wavelengths;
-    let a0 = steering_vector_cos(1.0, m, sp);
-    let scales = (0..sc.e())
-        .map(|e| hover_slots(sc, e).map(|h| h.1))
-        .collect::<Result<Vec<f64>>>()?;
-    let beam = |e: usize| &a0 * Complex64::new((scales[e] * sc.p_d_w() / m as f64).sqrt(), 0.0);
     let mut dirs = Vec::with_capacity(positions.len());
     let mut noise = vec![Vec::with_capacity(positions.len()); k];
     for (i, q) in positions.iter().enumerate() {
@@ -150,30 +125,57 @@ pub fn zf_beams(
             }
         }
     }
-    let sensing_beams = sensing.iter().map(|e| e.map(beam)).collect();
-    Ok((beams, sensing_beams))
+    Ok((beams, sensing_beams(sc, sensing)?))
+}
+
+/// The dedicated sensing beams s = √(c_e P_d/M)·a₀ of the sensing slots
+/// (s sᴴ = c_e R_d, the heuristic's per-target scale c_e).
+fn sensing_beams(sc: &Scenario, sensing: &[Option<usize>]) -> Result<Vec<Option<CVec>>> {
+    let m = sc.m();
+    let a0 = steering_vector_cos(1.0, m, sc.uav.antenna_spacing_wavelengths);
+    let scales = (0..sc.e())
+        .map(|e| hover_slots(sc, e).map(|h| h.1))
+        .collect::<Result<Vec<f64>>>()?;
+    Ok(sensing
+        .iter()
+        .map(|e| e.map(|e| &a0 * Complex64::new((scales[e] * sc.p_d_w() / m as f64).sqrt(), 0.0)))
+        .collect())
+}
+
+/// Baseline 2's beams by scheduling, where zero-forcing among all K users
+/// ([`zf_beams`]) is impossible or breaks C1: zero-forcing among the users
+/// that are separable in a slot, the slots shared out by channel quality,
+/// water-filling over each user's slots within P_max
+/// ([`scheduled_beams`] with [`Grouping::ZeroForcing`]); sensing slots
+/// carry only the dedicated sensing beam, as in [`zf_beams`].
+#[allow(clippy::type_complexity)]
+pub fn scheduled_zf_beams(
+    sc: &Scenario,
+    positions: &[[f64; 2]],
+    sensing: &[Option<usize>],
+) -> Result<(Vec<Vec<CVec>>, Vec<Option<CVec>>)> {
+    let (m, k) = (sc.m(), sc.k());
+    let sp = sc.uav.antenna_spacing_wavelengths;
+    let chans: Vec<Vec<CVec>> = positions
+        .iter()
+        .map(|q| {
+            sc.users
+                .iter()
+                .map(|u| user_channel(*q, u.position, sc.altitude(), m, sp, sc.beta0()))
+                .collect()
+        })
+        .collect();
+    let fixed: Vec<Option<Vec<CVec>>> = sensing
+        .iter()
+        .map(|e| e.map(|_| vec![CVec::zeros(m); k]))
+        .collect();
+    let beams = scheduled_beams(sc, &chans, &fixed, Grouping::ZeroForcing)?;
+    Ok((beams, sensing_beams(sc, sensing)?))
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn zf_directions_are_biorthogonal() {
-        // h1 = (1, 0), h2 = (1, 1): h_iᴴ f_k = δ_ik by construction.
-        let h = vec![
-            CVec::from_vec(vec![Complex64::new(1.0, 0.0), Complex64::new(0.0, 0.0)]),
-            CVec::from_vec(vec![Complex64::new(1.0, 0.0), Complex64::new(1.0, 0.0)]),
-        ];
-        let f = zf_directions(&h).unwrap();
-        for (i, hi) in h.iter().enumerate() {
-            for (k, fk) in f.iter().enumerate() {
-                let v = hi.dotc(fk);
-                let want = if i == k { 1.0 } else { 0.0 };
-                assert!((v.re - want).abs() < 1e-12 && v.im.abs() < 1e-12);
-            }
-        }
-    }
 
     #[test]
     fn water_fill_two_slots_hand_value() {
