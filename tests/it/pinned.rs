@@ -5,9 +5,9 @@
 //! plan worse (or better: then re-measure and update the table in the same
 //! commit, saying why) fails here.
 //!
-//! `scale-n300` is not pinned here: its proposed solve takes about 5 minutes
-//! on this 2-core machine, which would double the test run; the `ao` bench
-//! pins it (`cargo bench --bench ao`). [`every_bundled_scenario_is_pinned`]
+//! `scale-n300` and `scale-n600` are not pinned here: their proposed solves
+//! take minutes on this 2-core machine, which would double the test run; the
+//! `ao` bench pins them (`cargo bench --bench ao`). [`every_bundled_scenario_is_pinned`]
 //! fails when a scenario is added to `missions/` without a row here.
 //!
 //! One `#[test]` per scenario and scheme (`pinned::paper_fig3::proposed`),
@@ -23,12 +23,7 @@ use crate::common::{mission_path, root, run, temp_dir};
 const REL_TOL: f64 = 1e-4;
 
 /// The bundled scenarios that are not pinned here, and why (module doc).
-const NOT_PINNED: [&str; 1] = ["scale-n300"];
-
-/// Scenario and scheme pairs where the scheme's own search finds no plan
-/// although the scenario is feasible (another scheme plans it): exit 1 with
-/// "no feasible plan found by SCHEME", never exit 3 (no proof exists).
-const NO_PLAN: &[(&str, &str)] = &[("far-user", "heuristic")];
+const NOT_PINNED: [&str; 2] = ["scale-n300", "scale-n600"];
 
 /// Plans `scenario` with `scheme` and checks its average power against
 /// `pinned_w`.
@@ -141,6 +136,7 @@ pinned! {
         proposed 128.277668,
         baseline1 131.272731,
         baseline2 139.229272,
+        heuristic 141.226905,
         best 128.277668,
     }
     two_users_four_targets "two-users-four-targets" {
@@ -168,43 +164,53 @@ fn every_bundled_scenario_is_pinned() {
     );
     let every: Vec<&str> = Scheme::ALL.iter().map(|s| s.name()).collect();
     for (scenario, schemes) in PINNED {
-        let expected: Vec<&str> = every
-            .iter()
-            .copied()
-            .filter(|s| !NO_PLAN.contains(&(scenario, s)))
-            .collect();
-        assert_eq!(
-            *schemes, expected,
-            "{scenario}: every scheme is pinned or listed in NO_PLAN"
-        );
+        assert_eq!(*schemes, every, "{scenario}: every scheme is pinned");
     }
 }
 
+/// paper-fig3 with start, end and both targets at one point (T = 55 s):
+/// the heuristic's straight legs have no length to absorb the spare time
+/// (it does not model hovering longer than the sensing slots), but the
+/// scenario is feasible (proposed plans it through the users): exit 1 with
+/// "no feasible plan found by heuristic", never exit 3 (no proof exists).
 #[test]
 fn a_scheme_that_finds_no_plan_exits_1_without_claiming_infeasibility() {
-    for (scenario, scheme) in NO_PLAN {
-        let dir = temp_dir();
-        let out = dir.path().join("out");
+    let dir = temp_dir();
+    let fig3 = std::fs::read_to_string(mission_path("paper-fig3")).expect("paper-fig3");
+    let mut text = fig3.clone();
+    for (from, to) in [
+        ("start = [50.0, 250.0]", "start = [150.0, 150.0]"),
+        ("end = [450.0, 250.0]", "end = [150.0, 150.0]"),
+        ("position = [350.0, 150.0]", "position = [150.0, 150.0]"),
+    ] {
+        assert!(text.contains(from), "paper-fig3 has {from}");
+        text = text.replace(from, to);
+    }
+    let scenario = dir.path().join("coincide.toml");
+    std::fs::write(&scenario, text).expect("write the scenario");
+    let plan = |scheme: &str| {
+        let out = dir.path().join(scheme);
         let r = run([
             "plan".as_ref(),
-            mission_path(scenario).as_os_str(),
+            scenario.as_os_str(),
             "--out".as_ref(),
             out.as_os_str(),
             "--scheme".as_ref(),
             scheme.as_ref(),
         ]);
-        assert_eq!(
-            r.code, 1,
-            "{scenario} --scheme {scheme}: stderr:\n{}",
-            r.stderr
-        );
-        assert!(
-            r.stderr
-                .contains(&format!("error: no feasible plan found by {scheme}: ")),
-            "{}",
-            r.stderr
-        );
-        assert!(!r.stderr.contains("infeasible scenario"), "{}", r.stderr);
-        assert!(!out.join("plan.json").exists(), "no plan is written");
-    }
+        (r, out)
+    };
+    let (r, out) = plan("heuristic");
+    assert_eq!(r.code, 1, "heuristic: stderr:\n{}", r.stderr);
+    assert!(
+        r.stderr
+            .contains("error: no feasible plan found by heuristic: "),
+        "{}",
+        r.stderr
+    );
+    assert!(!r.stderr.contains("infeasible scenario"), "{}", r.stderr);
+    assert!(!out.join("plan.json").exists(), "no plan is written");
+    let (r, out) = plan("proposed");
+    assert_eq!(r.code, 0, "proposed plans it: stderr:\n{}", r.stderr);
+    assert!(out.join("plan.json").exists());
 }
