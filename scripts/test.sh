@@ -4,7 +4,7 @@
 # (the library's unit tests, the one integration-test binary tests/it that
 # drives the built binary and the fake autopilot, and the benches' smoke
 # runs), schemathesis against `serve`'s OpenAPI document, and the fake
-# autopilot's own pytest suite.
+# autopilot's own pytest suite, and the page's browser tests.
 #
 # `cargo clippy --all-targets -- -D warnings` is not run here: it needs its
 # own (check-mode) build of every dependency, which took longer than the
@@ -23,6 +23,10 @@ cargo test --tests --benches
 # target/; ~35 s to install on a fresh machine, ~12 s to run).
 scripts/api-check.sh
 sitl/.venv/bin/python -m pytest sitl -q
+# The page in Debian's chromium (playwright-core from web/'s lock file):
+# paper-fig3 planned, uploaded and flown on the page, a target dragged and
+# replanned (~1 min with the install of chromium and npm ci; README, "The page").
+scripts/browser-test.sh
 # The fuzz targets' checks already ran above on the committed corpus
 # (tests/it/fuzz_corpus.rs). Fuzzing itself needs cargo-fuzz and a second,
 # instrumented build of every dependency, far more than this script's

@@ -126,6 +126,12 @@ pub struct ServeArgs {
     /// The longest one plan job may solve, s.
     #[arg(long, value_name = "S", default_value_t = 1800.0)]
     pub job_time_limit: f64,
+    /// A tile server for the page's map (`https://{s}.host/{z}/{x}/{y}.png`;
+    /// the page's CSP then allows images from its origin). Default: none,
+    /// the page draws a local East/North grid in metres and no request
+    /// leaves the machine.
+    #[arg(long, value_name = "URL-TEMPLATE")]
+    pub tiles: Option<String>,
 }
 
 /// `check SCENARIO`.

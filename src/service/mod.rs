@@ -70,6 +70,8 @@ pub struct ServeConfig {
     pub vehicles: Vec<VehicleSpec>,
     /// The job queue.
     pub jobs: JobsConfig,
+    /// `--tiles`: the page's tile server (none: the local metre grid only).
+    pub tiles: Option<page::tiles::Tiles>,
 }
 
 /// Refuses a non-loopback address unless it is allowed.
@@ -87,7 +89,7 @@ pub fn check_listen(listen: &SocketAddr, allow_remote: bool) -> Result<(), Servi
 /// The router: `/healthz`, `/`, and `/v1/…` behind the token; the `Host`
 /// check and the body limit on everything.
 pub fn router(state: AppState) -> Router {
-    use api::{plans as p, vehicles as v};
+    use api::{plans as p, scenarios, vehicles as v};
     let guard = state.guard.clone();
     let v1 = Router::new()
         .route("/v1/plans", post(p::create_plan).get(p::list_plans))
@@ -101,6 +103,8 @@ pub fn router(state: AppState) -> Router {
         )
         .route("/v1/plans/{id}/mission.json", get(p::mission_json))
         .route("/v1/plans/{id}/plots/{name}", get(p::plot))
+        .route("/v1/plans/{id}/scenario", get(scenarios::plan_scenario))
+        .route("/v1/scenarios/check", post(scenarios::check_scenario))
         .route("/v1/vehicles", get(v::list_vehicles))
         .route("/v1/vehicles/{name}", get(v::get_vehicle))
         .route("/v1/vehicles/{name}/events", get(v::vehicle_events_sse))
@@ -119,6 +123,7 @@ pub fn router(state: AppState) -> Router {
     Router::new()
         .route("/healthz", get(healthz))
         .route("/", get(page::index))
+        .route("/page/{*path}", get(page::asset))
         .merge(v1)
         .fallback(not_found)
         .layer(DefaultBodyLimit::max(BODY_LIMIT))
@@ -179,6 +184,7 @@ pub fn run(cfg: ServeConfig, on_listening: impl FnOnce(SocketAddr)) -> Result<()
             jobs,
             vehicles: Arc::new(vehicles),
             guard: Arc::new(Guard { token, hosts }),
+            page: Arc::new(page::PageConfig::new(cfg.tiles.as_ref())),
         };
         let listener = tokio::net::TcpListener::bind(cfg.listen)
             .await

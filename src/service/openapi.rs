@@ -4,7 +4,7 @@
 use utoipa::openapi::security::{HttpAuthScheme, HttpBuilder, SecurityScheme};
 use utoipa::{Modify, OpenApi};
 
-use super::api::{plans, vehicles};
+use super::api::{plans, scenarios, vehicles};
 use super::error::ErrorBody;
 use super::progress::JobProgress;
 use super::schema::{AnyObject, SseEvent};
@@ -30,14 +30,14 @@ impl Modify for Bearer {
     paths(
         plans::create_plan, plans::list_plans, plans::get_plan, plans::plan_events,
         plans::delete_plan, plans::plan_json, plans::mission_plan, plans::mission_waypoints,
-        plans::mission_json, plans::plot,
+        plans::mission_json, plans::plot, scenarios::check_scenario, scenarios::plan_scenario,
         vehicles::list_vehicles, vehicles::get_vehicle, vehicles::vehicle_events_sse,
         vehicles::create_upload, vehicles::get_upload, vehicles::cancel_upload,
         vehicles::mission_start, vehicles::mission_clear,
     ),
     components(schemas(
         ErrorBody, JobState, JobProgress, ActionRow, Position, VehicleView, AnyObject, SseEvent,
-        plans::CreatePlan, plans::Created, plans::PlanSummary, plans::PlanList, plans::JobView,
+        plans::CreatePlan, plans::Created, scenarios::CheckScenario, scenarios::ScenarioView, plans::PlanSummary, plans::PlanList, plans::JobView,
         vehicles::VehicleList, vehicles::CreateUpload, vehicles::ActionId,
     )),
     modifiers(&Bearer),

@@ -7,6 +7,7 @@ use axum::extract::FromRef;
 
 use super::auth::Guard;
 use super::jobs::Jobs;
+use super::page::PageConfig;
 use super::store::Store;
 use super::vehicles::Vehicle;
 
@@ -21,6 +22,14 @@ pub struct AppState {
     pub vehicles: Arc<BTreeMap<String, Arc<Vehicle>>>,
     /// The token and the `Host` allow-list.
     pub guard: Arc<Guard>,
+    /// The page's HTML and Content-Security-Policy.
+    pub page: Arc<PageConfig>,
+}
+
+impl FromRef<AppState> for Arc<PageConfig> {
+    fn from_ref(s: &AppState) -> Arc<PageConfig> {
+        s.page.clone()
+    }
 }
 
 impl FromRef<AppState> for Arc<Guard> {

@@ -701,3 +701,171 @@ fn upload_through_the_service_over_a_lossy_link_and_a_signed_one() {
         .unwrap();
     assert_eq!(r.status(), StatusCode::CONFLICT);
 }
+
+/// GET without the token (the page's own requests carry its cookie).
+fn get_plain(s: &Service, path: &str, cookie: Option<&str>) -> Response {
+    let c = Client::new();
+    let mut r = c.get(format!("{}{path}", s.base));
+    if let Some(v) = cookie {
+        r = r.header("cookie", v);
+    }
+    r.send().expect("GET")
+}
+
+#[test]
+fn the_page_carries_its_test_hooks_and_a_strict_csp_and_edits_scenarios_through_the_api() {
+    let data = temp_dir();
+    let s = Service::start(data.path(), &["--workers", "1"]);
+    // `/?token=` sets the cookie the page's /v1 requests carry.
+    let r = get_plain(&s, &format!("/?token={}", s.token), None);
+    assert_eq!(r.status(), StatusCode::OK);
+    let h = r.headers().clone();
+    assert_eq!(h["content-type"], "text/html; charset=utf-8");
+    let csp = h["content-security-policy"].to_str().unwrap().to_string();
+    for part in [
+        "default-src 'none'",
+        "script-src 'self'",
+        "style-src 'self'",
+        "img-src 'self' data:;",
+        "connect-src 'self'",
+        "frame-ancestors 'none'",
+    ] {
+        assert!(csp.contains(part), "{part} in {csp}");
+    }
+    assert!(
+        !csp.contains("http"),
+        "no other origin without --tiles: {csp}"
+    );
+    let cookie = h["set-cookie"].to_str().unwrap().to_string();
+    assert!(cookie.contains("HttpOnly") && cookie.contains("SameSite=Strict"));
+    let html = r.text().unwrap();
+    assert!(html.contains(r#"data-testid="average-power""#));
+    assert!(html.contains(r#"<meta name="isac-tiles" content="">"#));
+    assert!(!html.contains("https://") && !html.contains("http://"));
+    // The scripts, with the hooks they create, and the vendored Leaflet.
+    let mut scripts = String::new();
+    for (path, ct) in [
+        ("/page/app.js", "text/javascript; charset=utf-8"),
+        ("/page/planview.js", "text/javascript; charset=utf-8"),
+        ("/page/vehicle.js", "text/javascript; charset=utf-8"),
+        (
+            "/page/vendor/leaflet/leaflet.js",
+            "text/javascript; charset=utf-8",
+        ),
+        ("/page/style.css", "text/css; charset=utf-8"),
+        (
+            "/page/vendor/leaflet/leaflet.css",
+            "text/css; charset=utf-8",
+        ),
+        ("/page/icon.svg", "image/svg+xml"),
+    ] {
+        assert!(
+            html.contains(path) || path.ends_with(".js"),
+            "{path} linked"
+        );
+        let r = get_plain(&s, path, None);
+        assert_eq!(r.status(), StatusCode::OK, "{path}");
+        assert_eq!(r.headers()["content-type"], ct, "{path}");
+        assert!(r.headers().contains_key("content-security-policy"));
+        scripts.push_str(&r.text().unwrap());
+    }
+    for hook in [
+        "'trajectory'",
+        "'data-vertices'",
+        "'hover-marker'",
+        "'vehicle'",
+    ] {
+        assert!(scripts.contains(hook), "{hook} in the page's scripts");
+    }
+    assert_eq!(
+        get_plain(&s, "/page/../Cargo.toml", None).status(),
+        StatusCode::NOT_FOUND
+    );
+    assert_eq!(
+        get_plain(&s, "/page/nope.js", None).status(),
+        StatusCode::NOT_FOUND
+    );
+    assert_eq!(
+        get_plain(&s, "/?token=wrong", None).status(),
+        StatusCode::UNAUTHORIZED
+    );
+    // With the cookie: a scenario checked as `check` does, answered as JSON.
+    let jar = cookie.split(';').next().unwrap().to_string();
+    assert_eq!(
+        get_plain(&s, "/v1/vehicles", Some(&jar)).status(),
+        StatusCode::OK
+    );
+    let fig3 = std::fs::read_to_string(fig3_path()).unwrap();
+    let r = s
+        .req(reqwest::Method::POST, "/v1/scenarios/check")
+        .json(&json!({ "scenario_toml": fig3 }))
+        .send()
+        .unwrap();
+    assert_eq!(r.status(), StatusCode::OK);
+    let v: Value = r.json().unwrap();
+    assert_eq!(v["slots"], 55);
+    assert_eq!(
+        v["scenario"]["targets"][0]["position"],
+        json!([150.0, 150.0])
+    );
+    // The JSON form goes back as it came, edited (t1 50 m east).
+    let mut sc = v["scenario"].clone();
+    sc["targets"][0]["position"] = json!([200, 150]);
+    let r = s
+        .req(reqwest::Method::POST, "/v1/scenarios/check")
+        .json(&json!({ "scenario": sc }))
+        .send()
+        .unwrap();
+    assert_eq!(r.status(), StatusCode::OK);
+    let bad = fig3.replacen("v_max_mps = 15.0", "v_max_mps = -15.0", 1);
+    let cli = bad_toml_cli_message(temp_dir().path(), &bad);
+    let r = s
+        .req(reqwest::Method::POST, "/v1/scenarios/check")
+        .json(&json!({ "scenario_toml": bad }))
+        .send()
+        .unwrap();
+    assert_eq!(r.status(), StatusCode::BAD_REQUEST);
+    assert_eq!(r.json::<Value>().unwrap()["error"].as_str().unwrap(), cli);
+    // A job's scenario, as the page opens `#plan=ID`.
+    let id = s.submit("paper-fig3", "heuristic");
+    let v = s.get_json(&format!("/v1/plans/{id}/scenario"));
+    assert_eq!(v["scenario"]["mission"]["name"], "paper-fig3");
+    assert_eq!(
+        s.req(reqwest::Method::GET, "/v1/plans/nope/scenario")
+            .send()
+            .unwrap()
+            .status(),
+        StatusCode::NOT_FOUND
+    );
+}
+
+#[test]
+fn tiles_open_the_csp_to_the_tile_server_alone_and_a_bad_template_is_refused() {
+    let data = temp_dir();
+    let s = Service::start(
+        data.path(),
+        &["--tiles", "https://{s}.tiles.example/{z}/{x}/{y}.png"],
+    );
+    let r = get_plain(&s, "/", None);
+    let csp = r.headers()["content-security-policy"]
+        .to_str()
+        .unwrap()
+        .to_string();
+    assert!(
+        csp.contains("img-src 'self' data: https://*.tiles.example;"),
+        "{csp}"
+    );
+    assert!(csp.contains("connect-src 'self';"), "{csp}");
+    assert!(r
+        .text()
+        .unwrap()
+        .contains(r#"content="https://{s}.tiles.example/{z}/{x}/{y}.png""#));
+    let o = Command::new(BIN)
+        .args(["serve", "--listen", "127.0.0.1:0", "--data"])
+        .arg(data.path())
+        .args(["--tiles", "https://tiles.example/{z}/{x}.png"])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("needs {z}, {x} and {y}"));
+}

@@ -33,6 +33,10 @@ pub fn run(a: &ServeArgs) -> Result<(), AppError> {
             "--workers must be in 1..=256 and --queue in 1..=100000",
         ));
     }
+    let tiles = match &a.tiles {
+        Some(t) => Some(crate::service::page::tiles::parse(t).map_err(AppError::bad_input)?),
+        None => None,
+    };
     let cfg = ServeConfig {
         listen: a.listen,
         allow_remote: a.allow_remote,
@@ -44,6 +48,7 @@ pub fn run(a: &ServeArgs) -> Result<(), AppError> {
             queue: a.queue,
             time_limit: Duration::from_secs_f64(t),
         },
+        tiles,
     };
     run_service(cfg, |addr| {
         let mut out = std::io::stdout().lock();

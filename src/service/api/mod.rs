@@ -3,6 +3,7 @@
 //! `{"error": …}` answers with their status (an oversize body: 413).
 
 pub mod plans;
+pub mod scenarios;
 pub mod vehicles;
 
 use axum::extract::rejection::{JsonRejection, PathRejection, QueryRejection};
