@@ -79,12 +79,20 @@ export async function startStack(scenario) {
     if (!r.ok) throw new Error(`${path}: HTTP ${r.status} ${await r.text()}`);
     return r.json();
   };
+  // SIGTERM, and SIGKILL for a process still there after 5 s.
+  const end = (c) => new Promise((ok) => {
+    c.removeAllListeners('exit');
+    if (c.exitCode !== null || c.signalCode !== null) return ok();
+    const t = setTimeout(() => c.kill('SIGKILL'), 5000);
+    c.once('exit', () => {
+      clearTimeout(t);
+      ok();
+    });
+    c.kill('SIGTERM');
+  });
   const stop = async () => {
     await browser.close().catch(() => {});
-    for (const c of [serve.child, fake.child]) {
-      c.removeAllListeners('exit');
-      c.kill('SIGTERM');
-    }
+    await Promise.all([end(serve.child), end(fake.child)]);
     rmSync(data, { recursive: true, force: true });
   };
   return { base, token, browser, api, stop, origin, text };

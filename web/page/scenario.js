@@ -29,10 +29,31 @@ export function drawScenario(view, sc, layer, onChange) {
       el.setAttribute('data-name', label);
       el.setAttribute('data-east', String(e));
       el.setAttribute('data-north', String(n));
-      el.setAttribute('aria-label', `${title}: east ${e} m, north ${n} m (drag to move)`);
+      el.setAttribute('aria-label', `${title}: east ${e} m, north ${n} m (drag, or arrow keys: 1 m, Shift 10 m)`);
     };
-    m.on('add', mark);
-    mark();
+    // The keyboard moves a focused point: arrows 1 m, with Shift 10 m.
+    const keys = { ArrowLeft: [-1, 0], ArrowRight: [1, 0], ArrowUp: [0, 1], ArrowDown: [0, -1] };
+    const onKey = (ev) => {
+      const d = keys[ev.key];
+      if (!d) return;
+      ev.preventDefault();
+      ev.stopPropagation();
+      const k = ev.shiftKey ? 10 : 1;
+      const [e, n] = get();
+      set([round1(e + k * d[0]), round1(n + k * d[1])]);
+      m.setLatLng(proj.toLatLng(get()));
+      m.fire('drag');
+      mark();
+      onChange();
+    };
+    m.on('add', () => {
+      mark();
+      m.getElement().addEventListener('keydown', onKey);
+    });
+    if (m.getElement()) {
+      mark();
+      m.getElement().addEventListener('keydown', onKey);
+    }
     m.on('dragend', () => {
       const [e, n] = proj.fromLatLng(m.getLatLng());
       set([round1(e), round1(n)]);
