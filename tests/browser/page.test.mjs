@@ -63,6 +63,15 @@ test('paper-fig3: planned on the page as the API has it, uploaded, flown along t
   assert.equal(job.average_power_w, plan.average_power_w);
   assert.equal(await page.locator('[data-testid="lower-bound"]').textContent(), plan.lower_bound_w.toFixed(3));
 
+  // The download links answer with the page's cookie.
+  const links = await page.locator('#downloads a').evaluateAll((as) => as.map((a) => a.getAttribute('href')));
+  assert.equal(links.length, 4);
+  for (const href of links) {
+    const r = await page.request.get(stack.base + href);
+    assert.equal(r.status(), 200, href);
+  }
+  assert.equal(await page.locator('#items-list li').count(), (await stack.api(`/v1/plans/${id}/mission.json`)).items.length);
+
   await page.screenshot({ path: join(OUT, 'page-1280x800.png') });
   await page.setViewportSize({ width: 390, height: 844 });
   await page.waitForTimeout(300);
@@ -143,6 +152,28 @@ test('a target dragged 50 m on the map: the replanned hover marker follows it', 
     assert.ok(Math.hypot(h[0] - e0, h[1] - n0) > 40, `hover ${h} left the old place`);
   }
   assert.notEqual(plan.average_power_w, before.average_power_w);
+
+  // A second scheme on the same map.
+  await page.selectOption('#compare-scheme', 'baseline2');
+  await page.click('#compare');
+  const cmp = page.locator('[data-testid="trajectory-compare"]');
+  await cmp.waitFor({ state: 'attached', timeout: 120000 });
+  assert.equal(await cmp.getAttribute('data-vertices'), String(plan.slots.length + 1));
+  assert.equal(await cmp.getAttribute('data-scheme'), 'baseline2');
+  await page.waitForFunction(() => document.querySelectorAll('#compare-table tbody tr').length === 2);
+  assert.deepEqual(problems, []);
+  await page.close();
+});
+
+test('a long job shows its progress and is cancelled from the page', { timeout: 120000 }, async () => {
+  const { page, problems } = await openPage(stack);
+  await loadScenario(page, join(ROOT, 'missions/scale-n300.toml'), 'scale-n300');
+  await page.click('#plan');
+  await page.waitForFunction(() => /lower_bound|initial_point|search|p2|p4|alternation/.test(document.getElementById('job-phase').textContent), null, { timeout: 60000 });
+  assert.ok(Number(await page.locator('#job-bar').evaluate((b) => b.value)) > 0);
+  await page.click('#cancel');
+  await page.waitForSelector('#job-bar[data-state="cancelled"]', { timeout: 30000 });
+  assert.equal(await page.locator('[data-testid="trajectory"]').count(), 0);
   assert.deepEqual(problems, []);
   await page.close();
 });
