@@ -26,7 +26,8 @@ scripts/api-check.sh
 sitl/.venv/bin/python -m pytest sitl -q
 # The page in Debian's chromium (playwright-core from web/'s lock file):
 # paper-fig3 planned, uploaded and flown on the page, a target dragged and
-# replanned (~1 min with the install of chromium and npm ci; README, "The page").
+# replanned, a long job cancelled: ~1 min, plus ~35 s for the apt install
+# of chromium on a fresh machine (README, "The page: the mission on a map").
 scripts/browser-test.sh
 # Fuzzing (issue 18): every target of fuzz/ for FUZZ_SECONDS (default 20)
 # each, two at a time, on the committed corpus; the instrumented build
