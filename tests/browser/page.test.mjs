@@ -111,6 +111,18 @@ test('paper-fig3: planned on the page as the API has it, uploaded, flown along t
   await page.screenshot({ path: join(OUT, 'page-flying-1280x800.png') });
   assert.deepEqual(problems, []);
   await page.close();
+
+  // `/?token=TOKEN#plan=ID` opens the job: its scenario and plan on the map.
+  const again = await stack.browser.newPage({ viewport: { width: 1280, height: 800 } });
+  const errors = [];
+  again.on('console', (m) => m.type() === 'error' && errors.push(m.text()));
+  await again.goto(`${stack.base}/?token=${stack.token}#plan=${id}`);
+  await again.waitForFunction((i) => document.body.dataset.plan === i, id, { timeout: 30000 });
+  assert.equal(await again.locator('[data-testid="trajectory"]').getAttribute('data-vertices'), String(n + 1));
+  assert.equal(await again.locator('[data-testid="average-power"]').textContent(), job.average_power_w.toFixed(3));
+  assert.equal(await again.locator('[data-testid="target"]').count(), plan.targets.length);
+  assert.deepEqual(errors, []);
+  await again.close();
 });
 
 test('a target dragged 50 m on the map: the replanned hover marker follows it', { timeout: 300000 }, async () => {
