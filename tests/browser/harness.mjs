@@ -93,7 +93,8 @@ export async function startStack(scenario) {
   const stop = async () => {
     await browser.close().catch(() => {});
     await Promise.all([end(serve.child), end(fake.child)]);
-    rmSync(data, { recursive: true, force: true });
+    if (process.env.BROWSER_TEST_KEEP) console.log(`kept ${data} (the fake's log, serve's store)`);
+    else rmSync(data, { recursive: true, force: true });
   };
   return { base, token, browser, api, stop, origin, text };
 }

@@ -7,7 +7,7 @@ import { lineChart, slotSeries } from './charts.js';
 import { toEnu } from './geo.js';
 import { followJob } from './job.js';
 import { createMap, drawGrid, extent, fit } from './map.js';
-import { clearPane, commandName, drawItems, drawPlan, speedColor, speedRange, vertices } from './planview.js';
+import { clearPane, commandName, drawFigures, drawItems, drawPlan, speedColor, speedRange, vertices } from './planview.js';
 import { drawEditors, drawScenario } from './scenario.js';
 import { VehiclePanel } from './vehicle.js';
 
@@ -135,6 +135,7 @@ async function showPlan(id) {
   clearPlan();
   state.plan = plan;
   drawPlan(view, plan, state.sc, layers.plan);
+  drawFigures(view, plan, state.sc, layers.plan);
   items(mission);
   summary(plan, job);
   const tr = $('compare-table').tBodies[0].insertRow();

@@ -85,6 +85,21 @@ export function drawPlan(view, plan, sc, layer, { pane = 'trajectory', testid = 
   }
 }
 
+/** The users' achieved rates and the targets' SNRs as labels beside their points. */
+export function drawFigures(view, plan, sc, layer) {
+  const label = (pos, text, ok) =>
+    L.tooltip({ permanent: true, direction: 'right', offset: [14, 0], className: `figure-label ${ok ? 'ok' : 'short'}`, interactive: false })
+      .setLatLng(view.proj.toLatLng(pos)).setContent(text).addTo(layer);
+  for (const u of plan.users) {
+    const su = sc.users.find((x) => x.name === u.name);
+    if (su) label(su.position, `${u.rate_bps_hz.toFixed(2)} bps/Hz`, u.rate_bps_hz >= su.min_rate_bps_hz - 1e-6);
+  }
+  for (const t of plan.targets) {
+    const st = sc.targets.find((x) => x.name === t.name);
+    if (st) label(st.position, `${t.snr_db.toFixed(1)} dB`, t.snr_db >= st.snr_min_db);
+  }
+}
+
 /** Removes a pane's test hook (the plan is gone). */
 export function clearPane(view, pane) {
   const p = view.map.getPane(pane);
