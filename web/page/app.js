@@ -30,6 +30,15 @@ const vehicle = new VehiclePanel(view, {
 });
 const jobUi = { bar: $('job-bar'), phase: $('job-phase'), chart: $('job-chart'), cancel: $('cancel') };
 
+// The map shows the scenario (and plan) whole, also after a resize (a
+// phone turned, a window made narrower).
+let shown = null;
+function fitTo(ext) {
+  shown = ext;
+  fit(view, ext);
+}
+view.map.on('resize', () => shown && fit(view, shown));
+
 function status(text, error = false) {
   $('status').textContent = text;
   $('status').classList.toggle('error', error);
@@ -48,7 +57,7 @@ function showScenario(sc, slots, { refit = true } = {}) {
   drawEditors($('editors'), sc, edited);
   const ext = extent(sc);
   if (!tiles) drawGrid(view, ext);
-  if (refit) fit(view, ext);
+  if (refit) fitTo(ext);
   $('plan').disabled = false;
 }
 
@@ -144,7 +153,7 @@ async function showPlan(id) {
   cell(tr, plan.gap_to_bound != null ? `${(100 * plan.gap_to_bound).toFixed(2)} %` : '–');
   $('compare').disabled = false;
   vehicle.setPlan(id, plan, state.sc.origin);
-  fit(view, extent(state.sc, vertices(plan)));
+  fitTo(extent(state.sc, vertices(plan)));
   status(`${plan.scenario}, ${plan.scheme}: ${plan.average_power_w.toFixed(3)} W on average, ${plan.slots.length} slots`);
   document.body.dataset.plan = id;
 }
