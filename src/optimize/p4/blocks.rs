@@ -1,5 +1,5 @@
 //! P4's constraint blocks, one small function each (Section III-B): the
-//! kinematics C8, speed C10, acceleration C9, hover, a fixed path's segment,
+//! kinematics C8, speed C10, acceleration C9, hover and its disc C7, a fixed path's segment,
 //! the trust region, ‖v‖³ and the linearised induced-power factor C17, and
 //! C2c's average. Each returns conic [`Block`]s over the variable indices
 //! given; the unit tests check them at hand-computed points.
@@ -43,6 +43,16 @@ pub fn speed_block(v: [usize; 2], v_max: f64) -> Block {
 /// C10 in a sensing slot: v = 0.
 pub fn hover_block(v: [usize; 2]) -> Block {
     zero_block(var2(v, 1.0).to_vec())
+}
+
+/// C7 (erratum 6) with C4 kept: a hover waypoint within ρ of its target,
+/// ‖q − d_e‖ ≤ ρ, ρ at most the hover radius D (see
+/// [`hover`](crate::optimize::p4::hover) for the ρ that keeps C4).
+pub fn hover_disc_block(q: [usize; 2], target: [f64; 2], radius: f64) -> Block {
+    let rows = (0..2)
+        .map(|d| Affine::var(q[d], 1.0).plus_const(-target[d]))
+        .collect();
+    soc_block(Affine::constant(radius), rows)
 }
 
 /// C9: ‖v\[i\] − v[i−1]‖ ≤ a_max·δt; `prev` None means from (or to) rest.
@@ -215,6 +225,17 @@ mod tests {
         assert!(holds(&t, &[15.0, 16.0]));
         assert!(!holds(&t, &[15.1, 20.0]));
         assert!(!holds(&t, &[10.0, 14.9]));
+    }
+
+    #[test]
+    fn hover_disc_block_is_c7() {
+        // Target (10, 20), ρ = 5: q = (13, 24) is 5 m away (3-4-5) and holds;
+        // (13.1, 24) is 5.08 m away and (10, 25.01) 5.01 m: both break it.
+        let b = hover_disc_block([0, 1], [10.0, 20.0], 5.0);
+        assert!(holds(&b, &[13.0, 24.0]));
+        assert!(holds(&b, &[10.0, 20.0]));
+        assert!(!holds(&b, &[13.1, 24.0]));
+        assert!(!holds(&b, &[10.0, 25.01]));
     }
 
     #[test]

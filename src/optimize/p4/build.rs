@@ -8,9 +8,10 @@ use crate::model::power::induced_factor;
 use crate::optimize::conic::{Affine, ConicProblem};
 use crate::optimize::geometry::project_on_segment;
 use crate::optimize::p4::blocks::{
-    accel_block, cube_blocks, fix_point_block, hover_block, induced_blocks, kinematics_block,
-    path_segment_block, rate_sum_block, speed_block, trust_block,
+    accel_block, cube_blocks, fix_point_block, hover_block, hover_disc_block, induced_blocks,
+    kinematics_block, path_segment_block, rate_sum_block, speed_block, trust_block,
 };
+use crate::optimize::p4::hover::hover_radius;
 use crate::optimize::p4::path::{corner_at, segment_of};
 use crate::optimize::p4::rates::{slot_rate, RateRows};
 use crate::scenario::Scenario;
@@ -34,6 +35,9 @@ pub struct P4Vars {
     /// The path segment (a, b) that q\[i\] is held on, per slot (None: free,
     /// fixed or hovering).
     pub segments: Vec<Option<([f64; 2], [f64; 2])>>,
+    /// Whether q\[i\] is fixed, per slot: the start q\[0\], a pinned hover
+    /// slot, a fixed path's corner; its rate is then a constant.
+    pub fixed: Vec<bool>,
 }
 
 /// The propulsion surrogate's coefficients, per slot and divided by N:
@@ -68,6 +72,22 @@ impl Propulsion {
     }
 }
 
+/// The surrogate's average propulsion power at the solution `x`, W: the
+/// model's objective plus the constant P_o, an upper bound of the true
+/// average propulsion at the solution's velocities (tight where x is the
+/// linearisation point).
+pub fn surrogate_propulsion_w(sc: &Scenario, vars: &P4Vars, x: &[f64]) -> f64 {
+    let n = vars.v.len();
+    let prop = Propulsion::of(sc, n);
+    let model: f64 = (0..n)
+        .map(|i| {
+            let v2: f64 = vars.v[i].iter().map(|&j| x[j] * x[j]).sum();
+            0.5 * prop.square * v2 + prop.induced * x[vars.y[i]] + prop.parasite * x[vars.c[i]]
+        })
+        .sum();
+    model + sc.uav.rotor.blade_profile_power_w
+}
+
 /// Builds P4 around the decision `d` with trust radius ρ; with a `path`,
 /// every moving waypoint is held on the path segment it lies on in `d`
 /// ([`segment_of`], [`path_segment_block`]).
@@ -89,7 +109,14 @@ pub fn build_p4(
         s: Vec::with_capacity(n),
         c: Vec::with_capacity(n),
         segments: vec![None; n],
+        fixed: vec![false; n],
     };
+    vars.fixed[0] = true;
+    // Hover slots move within C7's disc where C4 allows (free trajectory
+    // only: on baseline 1's fixed path they stay on its vertices).
+    let radii: Vec<Option<f64>> = (0..sc.e())
+        .map(|e| path.map_or_else(|| hover_radius(sc, d, e), |_| None))
+        .collect();
     let mut seg_from = 0;
     for _ in 0..=n {
         let i = p.add_vars(2);
@@ -103,9 +130,18 @@ pub fn build_p4(
         let v = vars.v[i];
         p.push(kinematics_block(vars.q[i], vars.q[i + 1], v, dt));
         p.push(speed_block(v, sc.uav.v_max_mps));
-        if d.sensing[i].is_some() {
+        if let Some(e) = d.sensing[i] {
             p.push(hover_block(v));
-            p.push(fix_point_block(vars.q[i], d.positions[i]));
+            match radii[e].filter(|_| i > 0) {
+                Some(r) => {
+                    p.push(hover_disc_block(vars.q[i], sc.targets[e].position, r));
+                    p.push(trust_block(vars.q[i], d.positions[i], rho));
+                }
+                None => {
+                    vars.fixed[i] = true;
+                    p.push(fix_point_block(vars.q[i], d.positions[i]));
+                }
+            }
         } else if i > 0 {
             p.push(trust_block(vars.q[i], d.positions[i], rho));
         }
@@ -157,6 +193,7 @@ fn hold_on_path(
         // straight flight between waypoints then never cuts the corner,
         // so the flown path is the polyline itself.
         vars.segments[i] = Some((c, c));
+        vars.fixed[i] = true;
         p.push(fix_point_block(vars.q[i], c));
     } else {
         let (a, b) = (path[seg], path[seg + 1]);
@@ -202,9 +239,7 @@ fn push_rates(p: &mut ConicProblem, sc: &Scenario, d: &Decision, vars: &P4Vars) 
         for i in 0..n {
             let sb = d.sensing_beams[i].as_ref();
             let q = d.positions[i];
-            let pinned =
-                i == 0 || d.sensing[i].is_some() || vars.segments[i].is_some_and(|(a, b)| a == b);
-            if pinned {
+            if vars.fixed[i] {
                 fixed += slot_rate(sc, q, &d.beams[i], sb, k) * std::f64::consts::LN_2;
                 continue;
             }
@@ -235,9 +270,15 @@ pub fn decision_of(sc: &Scenario, d: &Decision, vars: &P4Vars, x: &[f64]) -> Dec
         out.positions[i] = [x[vars.q[i][0]], x[vars.q[i][1]]];
         out.velocities[i] = [x[vars.v[i][0]], x[vars.v[i][1]]];
         if d.sensing[i].is_some() {
-            // Exactly at rest where P4 holds v = 0 (solver tolerance aside).
+            // Exactly at rest where P4 holds v = 0 (solver tolerance aside):
+            // a pinned hover slot where it was, a run of movable ones at the
+            // run's first point.
             out.velocities[i] = [0.0, 0.0];
-            out.positions[i] = d.positions[i];
+            if vars.fixed[i] {
+                out.positions[i] = d.positions[i];
+            } else if i > 0 && d.sensing[i - 1].is_some() {
+                out.positions[i] = out.positions[i - 1];
+            }
         }
     }
     if vars.segments.iter().any(Option::is_some) {

@@ -5,9 +5,11 @@
 //! - Kinematics C8 (erratum 7: q\[n\] = q[n−1] + v\[n\]·δt, slot n evaluated at
 //!   q[n−1]), start and end fixed, C9 acceleration (from and to rest where the
 //!   scenario says so), C10 speed, v = 0 in sensing slots ([`blocks`]).
-//! - Sensing slots keep their positions (erratum 8: P4 as printed leaves C4
-//!   out although the sensing SNR depends on q; pinning the hover positions
-//!   keeps C4 and C7 exactly as P2 left them).
+//! - Sensing slots move within C7's disc ‖q − d_e‖ ≤ ρ_e ≤ D around their
+//!   target (erratum 6), ρ_e small enough that C4 holds anywhere in it
+//!   (erratum 8: P4 as printed leaves C4 out although the sensing SNR
+//!   depends on q; [`hover`]); where no such disc reaches the current hover
+//!   point, and on baseline 1's fixed path, they stay where P2 left them.
 //! - Propulsion through Zeng's y-variable: P_o(1 + 3‖v‖²/U_tip²) + P_i·y +
 //!   ½ r₀ρsA·‖v‖³, with C17 linearised, y⁻² ≤ yᵗ² + 2yᵗ(y − yᵗ) +
 //!   (‖vᵗ‖² + 2vᵗ·(v − vᵗ))/v₀², y⁻² through a power cone; ‖v‖³ through a SOC
@@ -21,7 +23,14 @@
 //! - Because the expansions are not bounds, q moves inside a trust region
 //!   (shrunk on rejection) and a step is accepted only if the exact evaluator
 //!   says the new plan is feasible and its true objective is not larger
-//!   ([`solve`]).
+//!   ([`solve`]). A step whose predicted gain is at most the tolerance
+//!   ends the loop (the model is stationary there: shrinking the region
+//!   cannot help).
+//! - Straight legs flown below the power-minimising speed are saddle points
+//!   that the tangent of C17 cannot leave; once the SCA stops, one step is
+//!   solved around the legs bent to a V* cruise ([`lengthen`], where the
+//!   finding is written down) and, if the exact evaluator takes it, the SCA
+//!   goes on from there.
 //! - Baseline 1 (Section IV, erratum 10) runs P4 on a fixed polyline
 //!   ([`P4Options::path`]): each moving waypoint stays on the segment it lies
 //!   on ([`blocks::path_segment_block`], [`path::segment_of`]), re-assigned
@@ -30,6 +39,8 @@
 
 pub mod blocks;
 pub mod build;
+pub mod hover;
+pub mod lengthen;
 pub mod options;
 pub mod outcome;
 pub mod path;
@@ -37,5 +48,5 @@ pub mod rates;
 pub mod solve;
 
 pub use options::P4Options;
-pub use outcome::{P4Result, P4Step, StepOutcome};
+pub use outcome::{P4Result, P4Step, StepKind, StepOutcome};
 pub use solve::solve_p4;

@@ -69,11 +69,26 @@ impl fmt::Display for StepOutcome {
     }
 }
 
+/// Around which point a P4 step was solved.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum StepKind {
+    /// Around the current plan (the trust-region SCA).
+    TrustRegion,
+    /// Around the current plan with its legs bent to a V* cruise
+    /// ([`lengthen`](crate::optimize::p4::lengthen)), once the SCA stopped.
+    Lengthening,
+}
+
 /// One P4 solve of the trust-region loop.
 #[derive(Debug, Clone)]
 pub struct P4Step {
+    /// Around which point it was solved.
+    pub kind: StepKind,
     /// What became of the step's candidate.
     pub outcome: StepOutcome,
+    /// The model's predicted gain, W: the current plan's exact propulsion
+    /// minus the surrogate's at the solution (None if the solve failed).
+    pub predicted_gain_w: Option<f64>,
     /// The trust radius of the step, m.
     pub trust_radius_m: f64,
     /// Wall time of the step (assembly, solve, exact evaluation), s.
