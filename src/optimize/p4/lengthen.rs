@@ -254,6 +254,39 @@ mod tests {
     }
 
     #[test]
+    fn lengthened_bends_paper_fig3s_slow_legs_and_keeps_their_ends() {
+        // paper-fig3's heuristic: three straight legs (start → t1, t1 → t2,
+        // t2 → end) of 141, 200 and 141 m below a 10.21 m/s cruise; all three
+        // bend (the middle one to ≈214 m = 5 + 10 + 18·10.21 + 10 + 5), their
+        // rest points and the hover slots stay, and C8 holds.
+        let path =
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("missions/paper-fig3.toml");
+        let sc = Scenario::from_path(&path).expect("bundled scenario");
+        let d = crate::optimize::heuristic::heuristic_decision(
+            &sc,
+            crate::optimize::heuristic::Via::Targets,
+        )
+        .expect("heuristic");
+        let l = legs(&d);
+        assert_eq!(l.len(), 3, "{l:?}");
+        let out = lengthened(&sc, &d, 1.0, 0.0).expect("worth it");
+        let n = d.positions.len();
+        for i in 0..n {
+            let next = out.positions.get(i + 1).copied().unwrap_or(sc.mission.end);
+            let step = vec2(next) - vec2(out.positions[i]) - vec2(out.velocities[i]);
+            assert!(step.norm() < 1e-9, "C8 at slot {i}");
+            if d.sensing[i].is_some() {
+                assert_eq!(out.positions[i], d.positions[i]);
+            }
+        }
+        let (s0, m) = l[1];
+        let len: f64 = (s0..s0 + m).map(|i| vec2(out.velocities[i]).norm()).sum();
+        assert!(len > 210.0 && len < 214.5, "{len}");
+        // Bent to the V* cruise, the legs are not worth bending again.
+        assert!(lengthened(&sc, &out, 1.0, 1e-3).is_none());
+    }
+
+    #[test]
     fn bent_leg_has_the_target_length_and_keeps_its_ends() {
         // A 4-slot leg (0,0) → (40,0) at 10 m/s; bent to 44 m with the
         // speeds 5, 10, 10, 5 (sum 30, scaled by 44/30): the end points stay,

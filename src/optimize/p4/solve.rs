@@ -1,7 +1,7 @@
 //! P4's trust-region SCA loop: solve the convex problem around the current
 //! plan, judge the candidate by the exact evaluator, accept it only if it
 //! is feasible and not worse; grow the trust region after an accepted step,
-//! halve it after a rejected one, stop when the model predicts no gain.
+//! halve it after a rejected one, stop when the model predicts (next to) no gain.
 //! Then, on a free trajectory, one lengthening step
 //! ([`lengthen`](crate::optimize::p4::lengthen)) and, if it is taken, the
 //! SCA again from there.
@@ -24,6 +24,12 @@ use crate::scenario::Scenario;
 /// The shares of the V* cruise's extra length that lengthening tries, in
 /// order, until the exact evaluator takes one.
 const LENGTHEN_SHARES: [f64; 2] = [1.0, 0.5];
+
+/// A step whose predicted gain is at most this share of `rel_tol` (relative)
+/// finds the model stationary: a smaller trust region cannot gain either.
+/// (Small gains can still add up over shrinking radii, so only a model
+/// that predicts next to nothing ends the loop.)
+const STATIONARY: f64 = 1e-3;
 
 /// Solves P4 by trust-region SCA from `d`, whose exact objective is `obj`.
 /// Reports every step as [`Event::P4Step`] and stops with the cancelled
@@ -103,7 +109,7 @@ impl Sca<'_> {
                 StepOutcome::Accepted { gain_w, .. } => Some(gain_w),
                 _ => None,
             });
-            if gain.is_some_and(|g| g <= tol) || predicted.is_some_and(|p| p <= tol) {
+            if gain.is_some_and(|g| g <= tol) || predicted.is_some_and(|p| p <= STATIONARY * tol) {
                 return Ok(Termination::Converged);
             }
             rho = if accepted {
@@ -200,4 +206,49 @@ fn trial(
     };
     let cand = outcome.accepted().then_some(cand);
     (cand, outcome, Some(predicted), solver_seconds)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::observe::Silent;
+    use crate::optimize::heuristic::{heuristic_decision, Via};
+
+    fn fig3() -> Scenario {
+        let path =
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("missions/paper-fig3.toml");
+        Scenario::from_path(&path).expect("bundled scenario")
+    }
+
+    #[test]
+    fn p4_leaves_paper_fig3s_straight_legs_by_lengthening() {
+        // paper-fig3's heuristic: straight legs between the start, one hover
+        // slot above each target and the end, cruising at 9.4–10.1 m/s
+        // (483 m in 51 moving slots), P(V) lowest at 10.21 m/s. The
+        // trust-region steps can only move the hover slots within D = 5 m
+        // (legs a few metres longer); the lengthening step bends the legs
+        // (≈510 m at ≈10.2 m/s) and is taken: issue 15 measured a feasible
+        // plan 0.21 W below the straight one.
+        let sc = fig3();
+        let d = heuristic_decision(&sc, Via::Targets).expect("heuristic");
+        let (plan, ev) = finish_plan(&sc, "t", &d).expect("evaluates");
+        assert!(ev.feasible());
+        let r = solve_p4(&sc, &d, plan.average_power_w, &P4Options::default(), &Silent)
+            .expect("P4");
+        let lengthened = r
+            .steps
+            .iter()
+            .any(|s| s.kind == StepKind::Lengthening && s.accepted());
+        assert!(lengthened, "{:?}", r.steps);
+        assert!(
+            r.objective_w < plan.average_power_w - 0.15,
+            "{} from {}",
+            r.objective_w,
+            plan.average_power_w
+        );
+        let path: f64 = r.decision.velocities.iter().map(|v| vec2(*v).norm()).sum();
+        assert!(path > 500.0, "{path} m");
+        let (p, ev) = finish_plan(&sc, "t", &r.decision).expect("evaluates");
+        assert!(ev.feasible() && (p.average_power_w - r.objective_w).abs() < 1e-9);
+    }
 }
