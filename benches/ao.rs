@@ -21,7 +21,9 @@ use isac_planner::scheme::Scheme;
 /// quality regression shows here too; scale-n300 is pinned only here, since
 /// its solve takes minutes (tests/it/pinned.rs pins the other scenarios).
 /// Measured before the redesign of issue 14 (main at 48d1099).
-const PINNED_W: &[(&str, f64)] = &[("paper-fig3", 129.847_371_908), ("scale-n300", 127.448_9)];
+/// paper-fig3 re-measured after issue 15's trajectory quality (P4's
+/// lengthening step and movable hover slots); scale-n300 not yet.
+const PINNED_W: &[(&str, f64)] = &[("paper-fig3", 129.637_734_142), ("scale-n300", 127.448_9)];
 
 /// Whether `objective_w` is the pinned value of `name` (or none is pinned).
 fn as_pinned(name: &str, objective_w: f64) -> bool {

@@ -98,57 +98,63 @@ macro_rules! pinned {
 // six-targets: proposed 130.335, best 130.184; long-t: proposed 127.743).
 // The 30 plans took 211 s of CPU together; the longest are long-t best
 // (33 s), six-targets best (21 s) and long-t proposed (19 s).
+// proposed and best re-measured the same way on h-p4 (issue 15, trajectory
+// quality: P4 moves hover slots within C7's disc and bends legs flown below
+// the power-minimising speed, src/optimize/p4/lengthen.rs): lower on every
+// scenario (paper-fig3 129.847372 → 129.637734), except long-t best, which
+// moved from 127.742426 by +1.4e-5 W (1e-7 relative, noise of the outer
+// search); baseline1 and the rest unchanged.
 pinned! {
     paper_fig3 "paper-fig3" {
-        proposed 129.847372,
+        proposed 129.637734,
         baseline1 133.162668,
         baseline2 139.262132,
         heuristic 129.847370,
-        best 129.847372,
+        best 129.637734,
     }
     six_targets "six-targets" {
-        proposed 130.335244,
+        proposed 130.146901,
         baseline1 130.926492,
         baseline2 138.679916,
         heuristic 131.454370,
-        best 130.184287,
+        best 130.146901,
     }
     long_t "long-t" {
-        proposed 127.742544,
+        proposed 127.742535,
         baseline1 146.518959,
         baseline2 138.926434,
         heuristic 150.410064,
-        best 127.742426,
+        best 127.742440,
     }
     three_users_two_targets "three-users-two-targets" {
-        proposed 128.836697,
+        proposed 128.733385,
         baseline1 130.292207,
         baseline2 139.074412,
         heuristic 135.449473,
-        best 128.836697,
+        best 128.733385,
     }
     tight_hover "tight-hover" {
-        proposed 131.904320,
+        proposed 131.705497,
         baseline1 135.048131,
         baseline2 140.833829,
         heuristic 131.904315,
-        best 131.904320,
+        best 131.705497,
     }
     // Added with the proof rule (issue 15): the heuristic finds no plan
     // (its maximum-ratio beams reach 0.76 of u2's 1.5 bps/Hz; exit 1, see
     // scenario_errors::a_far_user_is_no_proof_of_infeasibility), so it has no row.
     far_user "far-user" {
-        proposed 128.277668,
+        proposed 128.277650,
         baseline1 131.272731,
         baseline2 139.229272,
-        best 128.277668,
+        best 128.277650,
     }
     two_users_four_targets "two-users-four-targets" {
-        proposed 130.198190,
+        proposed 130.023726,
         baseline1 130.942654,
         baseline2 139.501107,
         heuristic 130.198190,
-        best 130.026207,
+        best 130.023726,
     }
 }
 

@@ -4,8 +4,9 @@
 //! c_e(q)·aᴴRa depends on q only through the horizontal distance r to the
 //! target, so C4 holds for every hover point within ρ of the target when
 //! Σ_slots min_{0 ≤ r ≤ ρ} SNR_slot(r) ≥ Γ_th. [`hover_radius`] finds the
-//! largest such ρ ≤ D (the hover radius of C7) by bisection, the minimum
-//! over r sampled; the exact evaluator judges every step anyway.
+//! largest such ρ ≤ D − margin (D the hover radius of C7, the margin for
+//! the flight: [`flight_margin`]) by bisection, the minimum over r sampled;
+//! the exact evaluator judges every step anyway.
 
 use crate::decision::Decision;
 use crate::model::horizontal_distance;
@@ -15,8 +16,13 @@ use crate::scenario::Scenario;
 
 /// Samples of r in [0, ρ] for the minimum of a slot's SNR.
 const SAMPLES: usize = 16;
-/// ρ stays this much (relative) inside D, for the solver's tolerance.
-const INSIDE: f64 = 1e-7;
+/// How far inside C7's disc (m) a moved hover point stays: the mission's
+/// default waypoint acceptance radius (1 m), at most D/5, so that the flown
+/// hover point (the autopilot's position hold, the mission items' 1e-7°
+/// coordinates) is still within D of the target.
+fn flight_margin(d: f64) -> f64 {
+    1.0f64.min(0.2 * d)
+}
 /// C4 is kept with this relative margin.
 const SNR_MARGIN: f64 = 1e-6;
 
@@ -60,10 +66,12 @@ pub fn hover_radius(sc: &Scenario, d: &Decision, e: usize) -> Option<f64> {
         .iter()
         .map(|&i| horizontal_distance(d.positions[i], t.position))
         .fold(0.0, f64::max);
-    let max = t.hover_radius_m * (1.0 - INSIDE);
-    if slots.is_empty() || now > max {
+    let max = t.hover_radius_m - flight_margin(t.hover_radius_m);
+    // (A point the last solve left on the disc's edge, to its tolerance, is on it.)
+    if slots.is_empty() || now > max * (1.0 + 1e-6) {
         return None;
     }
+    let max = max.max(now);
     let covs: Vec<CMat> = slots
         .iter()
         .map(|&i| covariance(&d.beams[i], d.sensing_beams[i].as_ref()))
@@ -101,8 +109,8 @@ mod tests {
     #[test]
     fn hover_radius_is_d_with_margin_and_shrinks_with_the_threshold() {
         // paper-fig3's heuristic senses each target straight above it with
-        // ≈6.2 dB against 0 dB: the whole disc of D = 5 m keeps C4 (SNR at
-        // 5 m: Ψ⁴ grows by (1625/1600)² = 1.032, −0.14 dB), so ρ = D(1 − 1e-7).
+        // ≈6.2 dB against 0 dB: the whole disc of D − 1 m = 4 m keeps C4
+        // (SNR at 4 m: Ψ⁴ grows by (1616/1600)² = 1.020, −0.09 dB), so ρ = 4 m.
         let sc = fig3();
         let d = crate::optimize::heuristic::heuristic_decision(
             &sc,
@@ -110,7 +118,7 @@ mod tests {
         )
         .expect("heuristic");
         let rho = hover_radius(&sc, &d, 0).expect("movable");
-        assert!((rho - 5.0 * (1.0 - 1e-7)).abs() < 1e-12, "{rho}");
+        assert!((rho - 4.0).abs() < 1e-12, "{rho}");
         // The SNR straight above, Γ(0): a threshold just below it leaves a
         // disc smaller than D, just above it none at all.
         let g0: f64 = (0..d.sensing.len())
@@ -120,7 +128,8 @@ mod tests {
         let db = crate::scenario::lin_to_db(g0);
         let tight = sc.with_snr_threshold_db(db - 0.05);
         let rho = hover_radius(&tight, &d, 0).expect("a smaller disc");
-        assert!(rho > 0.0 && rho < 4.9, "{rho}");
+        // (Ψ⁴ alone costs 0.05 dB at r ≈ 3.0 m: (1 + r²/1600)² = 10^0.005.)
+        assert!(rho > 0.0 && rho < 3.1, "{rho}");
         assert!(hover_radius(&sc.with_snr_threshold_db(db + 0.05), &d, 0).is_none());
     }
 }

@@ -5,8 +5,8 @@
 //! - Kinematics C8 (erratum 7: q\[n\] = q[n−1] + v\[n\]·δt, slot n evaluated at
 //!   q[n−1]), start and end fixed, C9 acceleration (from and to rest where the
 //!   scenario says so), C10 speed, v = 0 in sensing slots ([`blocks`]).
-//! - Sensing slots move within C7's disc ‖q − d_e‖ ≤ ρ_e ≤ D around their
-//!   target (erratum 6), ρ_e small enough that C4 holds anywhere in it
+//! - Sensing slots move within C7's disc ‖q − d_e‖ ≤ ρ_e ≤ D − min(1 m, D/5)
+//!   around their target (erratum 6; the margin is for the flight), ρ_e small enough that C4 holds anywhere in it
 //!   (erratum 8: P4 as printed leaves C4 out although the sensing SNR
 //!   depends on q; [`hover`]); where no such disc reaches the current hover
 //!   point, and on baseline 1's fixed path, they stay where P2 left them.

@@ -233,8 +233,14 @@ mod tests {
         let d = heuristic_decision(&sc, Via::Targets).expect("heuristic");
         let (plan, ev) = finish_plan(&sc, "t", &d).expect("evaluates");
         assert!(ev.feasible());
-        let r = solve_p4(&sc, &d, plan.average_power_w, &P4Options::default(), &Silent)
-            .expect("P4");
+        let r = solve_p4(
+            &sc,
+            &d,
+            plan.average_power_w,
+            &P4Options::default(),
+            &Silent,
+        )
+        .expect("P4");
         let lengthened = r
             .steps
             .iter()
