@@ -111,7 +111,8 @@ fn paper_fig3_flown_end_to_end_matches_the_plan() {
             e["flown_j"].as_f64().unwrap(),
             e["planned_j"].as_f64().unwrap(),
         );
-        assert!((planned - 7139.8).abs() < 1.0, "{planned}");
+        // (129.605 W of propulsion × 55 s: the bent legs at 10.21 m/s.)
+        assert!((planned - 7128.3).abs() < 1.0, "{planned}");
         assert!(
             (flown - planned).abs() <= 0.1 * planned,
             "{flavour}: {flown} J vs {planned} J"
