@@ -23,7 +23,7 @@ use isac_planner::scheme::Scheme;
 /// Measured before the redesign of issue 14 (main at 48d1099).
 /// paper-fig3 re-measured after issue 15's trajectory quality (P4's
 /// lengthening step and movable hover slots); scale-n300 not yet.
-const PINNED_W: &[(&str, f64)] = &[("paper-fig3", 129.637_734_142), ("scale-n300", 127.448_9)];
+const PINNED_W: &[(&str, f64)] = &[("paper-fig3", 129.637_719_523), ("scale-n300", 127.448_9)];
 
 /// Whether `objective_w` is the pinned value of `name` (or none is pinned).
 fn as_pinned(name: &str, objective_w: f64) -> bool {

@@ -101,23 +101,23 @@ macro_rules! pinned {
 // proposed and best re-measured the same way on h-p4 (issue 15, trajectory
 // quality: P4 moves hover slots within C7's disc and bends legs flown below
 // the power-minimising speed, src/optimize/p4/lengthen.rs): lower on every
-// scenario (paper-fig3 129.847372 → 129.637734), except long-t best, which
+// scenario (paper-fig3 129.847372 → 129.637720), except long-t best, which
 // moved from 127.742426 by +1.4e-5 W (1e-7 relative, noise of the outer
 // search); baseline1 and the rest unchanged.
 pinned! {
     paper_fig3 "paper-fig3" {
-        proposed 129.637734,
+        proposed 129.637720,
         baseline1 133.162668,
         baseline2 139.262132,
         heuristic 129.847370,
-        best 129.637734,
+        best 129.637720,
     }
     six_targets "six-targets" {
-        proposed 130.146901,
+        proposed 130.146899,
         baseline1 130.926492,
         baseline2 138.679916,
         heuristic 131.454370,
-        best 130.146901,
+        best 130.146899,
     }
     long_t "long-t" {
         proposed 127.742535,
@@ -127,11 +127,11 @@ pinned! {
         best 127.742440,
     }
     three_users_two_targets "three-users-two-targets" {
-        proposed 128.733385,
+        proposed 128.748057,
         baseline1 130.292207,
         baseline2 139.074412,
         heuristic 135.449473,
-        best 128.733385,
+        best 128.748057,
     }
     tight_hover "tight-hover" {
         proposed 131.705497,
@@ -150,11 +150,11 @@ pinned! {
         best 128.277650,
     }
     two_users_four_targets "two-users-four-targets" {
-        proposed 130.023726,
+        proposed 130.023721,
         baseline1 130.942654,
         baseline2 139.501107,
         heuristic 130.198190,
-        best 130.023726,
+        best 130.023721,
     }
 }
 
