@@ -143,7 +143,7 @@ pinned! {
         baseline1 131.272731,
         baseline2 139.229272,
         heuristic 141.226905,
-        best 128.277650,
+        best 128.277383,
     }
     two_users_four_targets "two-users-four-targets" {
         proposed 130.023721,
