@@ -233,6 +233,12 @@ pub enum Recovery {
     /// `best`'s searched start failed or ended above the proposed plan:
     /// the proposed plan is kept.
     ProposedPlan,
+    /// Algorithm 1 ended above a baseline's plan (or found none): it runs
+    /// again from that plan, and the lower result is kept.
+    FromBaseline {
+        /// The baseline whose plan was lower.
+        baseline: Scheme,
+    },
 }
 
 /// A solve was stopped because its observer asked it to.

@@ -22,7 +22,8 @@ use crate::plan::Plan;
 use crate::planner::alternation::alternating_optimisation;
 use crate::planner::common::{finish_checked, unless_cancelled};
 use crate::planner::initial::nearest_user_side;
-use crate::planner::proposed::plan_proposed;
+use crate::planner::baseline1::plan_baseline1;
+use crate::planner::proposed::{not_above, plan_proposed};
 use crate::scenario::Scenario;
 use crate::scheme::Scheme;
 
@@ -178,7 +179,10 @@ pub fn search_choice(sc: &Scenario, observer: &dyn Observer) -> Result<(Choice, 
 /// `--scheme best`: the outer search (issue 9) picks the discrete choices,
 /// Algorithm 1 runs from them (straight legs or arcs, the better), and the
 /// result is compared with the proposed scheme's: the better plan is kept,
-/// so best is never worse than proposed.
+/// so best is never worse than proposed. Baseline 1 runs beside them (a
+/// whole alternation: only here, where time is spent for quality), and
+/// Algorithm 1 from its plan where that is lower ([`not_above`]), so best
+/// is never worse than either baseline.
 pub fn plan_best(sc: &Scenario, observer: &dyn Observer) -> Result<Plan> {
     let t0 = Instant::now();
     observer.observe(&Event::PhaseStarted {
@@ -198,19 +202,35 @@ pub fn plan_best(sc: &Scenario, observer: &dyn Observer) -> Result<Plan> {
         seconds,
         same_as_heuristic: same,
     });
-    if same {
-        let mut plan = plan_proposed(sc, observer)?;
+    // Algorithm 1 from the proposed initial point, from the searched one
+    // (unless it is the same) and baseline 1, on both cores; the lowest
+    // plan is kept (never above either baseline: proposed is not above
+    // baseline 2, and Algorithm 1 runs from baseline 1's plan where that
+    // is lower).
+    let ((proposed, searched), b1) = rayon::join(
+        || {
+            rayon::join(
+                || plan_proposed(sc, observer),
+                || (!same).then(|| plan_searched(sc, chosen_traj, &choice, observer)),
+            )
+        },
+        || plan_baseline1(sc, observer),
+    );
+    let b1 = match b1 {
+        Err(e) => Err(unless_cancelled(observer, e)?),
+        ok => ok,
+    };
+    let proposed = match proposed {
+        Err(e) => Err(unless_cancelled(observer, e)?),
+        ok => ok,
+    };
+    let Some(searched) = searched else {
+        let mut plan = not_above(sc, proposed, b1, Scheme::Baseline1, observer)?;
         plan.scheme = "best".into();
         plan.solve_seconds = t0.elapsed().as_secs_f64();
         return Ok(plan);
-    }
-    // Algorithm 1 from the proposed initial point and from the searched one,
-    // on both cores; the lower plan is kept.
-    let (proposed, searched) = rayon::join(
-        || plan_proposed(sc, observer),
-        || plan_searched(sc, chosen_traj, &choice, observer),
-    );
-    let proposed = proposed?;
+    };
+    let proposed = not_above(sc, proposed, b1, Scheme::Baseline1, observer)?;
     let mut plan = match searched {
         Ok(p) if p.average_power_w <= proposed.average_power_w => p,
         Ok(_) => {

@@ -2,8 +2,11 @@
 //! accepts, P2's solve report, and the cancellation rule (an error caused by
 //! a cancellation is the cancellation).
 
+use num_complex::Complex64;
+
 use crate::decision::{finish_plan, Decision};
 use crate::error::{Error, Result};
+use crate::model::CVec;
 use crate::evaluate::Evaluation;
 use crate::observe::Observer;
 use crate::optimize::p2::P2Result;
@@ -75,4 +78,38 @@ pub fn unless_cancelled(observer: &dyn Observer, e: Error) -> Result<Error> {
         Ok(()) => Ok(e),
         Err(c) => Err(c.into()),
     }
+}
+
+/// The decision a plan of `sc` was made from (slots' positions, velocities,
+/// schedule and beams), so another scheme can start from it; a sensing
+/// target the scenario does not name is an internal error.
+pub fn decision_of_plan(sc: &Scenario, plan: &Plan) -> Result<Decision> {
+    let vec = |w: &[[f64; 2]]| CVec::from_iterator(w.len(), w.iter().map(|c| Complex64::new(c[0], c[1])));
+    let mut sensing = Vec::with_capacity(plan.slots.len());
+    for s in &plan.slots {
+        sensing.push(match &s.sensing_target {
+            None => None,
+            Some(name) => Some(
+                sc.targets
+                    .iter()
+                    .position(|t| &t.name == name)
+                    .ok_or_else(|| Error::Internal(format!("plan senses an unknown target {name}")))?,
+            ),
+        });
+    }
+    Ok(Decision {
+        positions: plan.slots.iter().map(|s| s.position).collect(),
+        velocities: plan.slots.iter().map(|s| s.velocity).collect(),
+        sensing,
+        beams: plan
+            .slots
+            .iter()
+            .map(|s| s.beamformers.iter().map(|w| vec(w)).collect())
+            .collect(),
+        sensing_beams: plan
+            .slots
+            .iter()
+            .map(|s| s.sensing_beamformer.as_deref().map(vec))
+            .collect(),
+    })
 }

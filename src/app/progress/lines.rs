@@ -200,6 +200,12 @@ fn recovered(scheme: Scheme, recovery: Recovery, cause: Option<&str>) -> String 
             "{scheme}: Algorithm 1 failed from this initial point: {}",
             cause.unwrap_or("no better")
         ),
+        (Recovery::FromBaseline { baseline }, None) => format!(
+            "{scheme}: Algorithm 1 ended above {baseline}'s plan; Algorithm 1 from that plan"
+        ),
+        (Recovery::FromBaseline { baseline }, Some(cause)) => format!(
+            "{scheme}: Algorithm 1 found no plan ({cause}); Algorithm 1 from {baseline}'s plan"
+        ),
         (Recovery::MaximumRatioBeams, cause) => format!(
             "{scheme}: {}; keeping maximum-ratio beams, P4 on the path",
             cause.unwrap_or("P2 failed")
