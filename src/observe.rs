@@ -168,6 +168,18 @@ pub enum Event {
         /// Its average power, W, when it planned.
         objective_w: Option<f64>,
     },
+    /// Progress through a phase's candidates (`best`'s order search, the
+    /// initial points): `done` of `total` tried.
+    Progress {
+        /// The scheme being solved.
+        scheme: Scheme,
+        /// The phase.
+        phase: Phase,
+        /// Candidates tried so far.
+        done: usize,
+        /// Candidates in all.
+        total: usize,
+    },
     /// The lower bound is known (reported once per solve).
     LowerBound {
         /// The certified lower bound on the average power, W.

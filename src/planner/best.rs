@@ -80,7 +80,19 @@ impl Search<'_> {
 
     /// Every order of [`target_orders`]; the lowest propulsion is kept.
     fn orders(&mut self) -> Result<()> {
-        for o in target_orders(self.sc) {
+        let orders = target_orders(self.sc);
+        let total = orders.len();
+        // About twenty progress events, whatever the count (8! = 40320 orders).
+        let stride = total.div_ceil(20).max(1);
+        for (i, o) in orders.into_iter().enumerate() {
+            if (i + 1) % stride == 0 || i + 1 == total {
+                self.observer.observe(&Event::Progress {
+                    scheme: Scheme::Best,
+                    phase: Phase::Search,
+                    done: i + 1,
+                    total,
+                });
+            }
             let c = Choice {
                 order: Some(o),
                 ..Choice::default()
@@ -220,6 +232,19 @@ pub fn plan_best(sc: &Scenario, observer: &dyn Observer) -> Result<Plan> {
         Err(e) => Err(unless_cancelled(observer, e)?),
         ok => ok,
     };
+    // best's candidates: proposed, baseline 1, the searched start.
+    let candidate = |index: usize, r: &Result<Plan>| {
+        observer.observe(&Event::Candidate {
+            index,
+            total: if same { 2 } else { 3 },
+            objective_w: r.as_ref().ok().map(|p| p.average_power_w),
+        })
+    };
+    candidate(1, &proposed);
+    candidate(2, &b1);
+    if let Some(s) = &searched {
+        candidate(3, s);
+    }
     let proposed = match proposed {
         Err(e) => Err(unless_cancelled(observer, e)?),
         ok => ok,

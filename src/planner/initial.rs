@@ -8,7 +8,7 @@ use nalgebra::Vector2;
 use crate::decision::{finish_plan, Decision};
 use crate::error::{Error, Result};
 use crate::model::power::min_power_speed;
-use crate::observe::{Event, InitialCandidate, InitialKind, Observer};
+use crate::observe::{Event, InitialCandidate, InitialKind, Observer, Phase};
 use crate::optimize::arcs::lengthen;
 use crate::optimize::geometry::{is_left_of, vec2};
 use crate::optimize::heuristic::{
@@ -92,15 +92,25 @@ pub fn initial_candidates(sc: &Scenario, observer: &dyn Observer) -> Result<Vec<
         Err(Error::Cancelled) => failures.push((kind, Error::Cancelled)),
         Err(e) => failures.push((kind, e)),
     };
+    let progress = |done| {
+        observer.observe(&Event::Progress {
+            scheme: Scheme::Proposed,
+            phase: Phase::InitialPoint,
+            done,
+            total: 3,
+        })
+    };
     consider(
         InitialKind::StraightViaTargets,
         heuristic_decision(sc, Via::Targets),
     );
+    progress(1);
     // Legs lengthened into arcs near the power-minimising speed.
     consider(
         InitialKind::Arcs { speed_mps: v_star },
         arc_decision(sc, Via::Targets, v_star),
     );
+    progress(2);
     // The polyline through the users as well (baseline 1's path): with
     // many targets the shortest path through the targets can leave legs
     // of very different speeds, and the longer path can cost less; and its
@@ -109,6 +119,7 @@ pub fn initial_candidates(sc: &Scenario, observer: &dyn Observer) -> Result<Vec<
         InitialKind::StraightViaUsersAndTargets,
         heuristic_decision(sc, Via::UsersAndTargets),
     );
+    progress(3);
     if out.is_empty() {
         // A proof among the failures (the heuristic's C4/C6 argument) stays one.
         if let Some(i) = failures

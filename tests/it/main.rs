@@ -19,6 +19,8 @@ mod cli_plan;
 mod cli_upload;
 mod evaluate_violations;
 mod fuzz_corpus;
+mod generated;
+mod generator;
 mod link_sitl;
 mod mission_export;
 mod pinned;

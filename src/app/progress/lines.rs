@@ -81,6 +81,17 @@ impl Lines {
                 }
                 out
             }
+            Event::Candidate {
+                index,
+                total,
+                objective_w,
+            } => {
+                let scheme = self.scheme.map_or("plan".into(), |s| s.to_string());
+                vec![match objective_w {
+                    Some(w) => format!("{scheme}: candidate {index} of {total}: {w:.4} W"),
+                    None => format!("{scheme}: candidate {index} of {total}: no plan"),
+                }]
+            }
             other => line(other).into_iter().collect(),
         }
     }
@@ -120,6 +131,12 @@ fn line(event: &Event) -> Option<String> {
             "baseline2: arcs at v_max, zero-forcing beams {objective_w:.4} W"
         )),
         Event::LowerBound { lower_bound_w } => Some(format!("lower bound {lower_bound_w:.4} W")),
+        Event::Progress {
+            scheme,
+            phase,
+            done,
+            total,
+        } => Some(format!("{scheme}: {} {done} of {total}", phase_words(*phase))),
         Event::Finished { .. }
         | Event::PhaseStarted { .. }
         | Event::SlotIteration { .. }
@@ -127,6 +144,19 @@ fn line(event: &Event) -> Option<String> {
         | Event::SearchChose { .. }
         | Event::P4Step { .. }
         | Event::Candidate { .. } => None,
+    }
+}
+
+/// What a phase's candidates are, in a progress line.
+fn phase_words(phase: Phase) -> &'static str {
+    match phase {
+        Phase::Search => "outer search, trajectory",
+        Phase::InitialPoint => "initial point",
+        Phase::LowerBound => "lower bound, step",
+        Phase::P2 => "P2, step",
+        Phase::P4 => "P4, step",
+        Phase::Alternation => "alternation, round",
+        Phase::Assemble => "assembly, step",
     }
 }
 
