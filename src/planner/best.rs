@@ -20,9 +20,9 @@ use crate::optimize::heuristic::{
 use crate::optimize::p4::P4Options;
 use crate::plan::Plan;
 use crate::planner::alternation::alternating_optimisation;
+use crate::planner::baseline1::plan_baseline1;
 use crate::planner::common::{finish_checked, unless_cancelled};
 use crate::planner::initial::nearest_user_side;
-use crate::planner::baseline1::plan_baseline1;
 use crate::planner::proposed::{not_above, plan_proposed};
 use crate::scenario::Scenario;
 use crate::scheme::Scheme;

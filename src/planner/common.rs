@@ -6,8 +6,8 @@ use num_complex::Complex64;
 
 use crate::decision::{finish_plan, Decision};
 use crate::error::{Error, Result};
-use crate::model::CVec;
 use crate::evaluate::Evaluation;
+use crate::model::CVec;
 use crate::observe::Observer;
 use crate::optimize::p2::P2Result;
 use crate::plan::{Plan, SolveReport};
@@ -84,7 +84,8 @@ pub fn unless_cancelled(observer: &dyn Observer, e: Error) -> Result<Error> {
 /// schedule and beams), so another scheme can start from it; a sensing
 /// target the scenario does not name is an internal error.
 pub fn decision_of_plan(sc: &Scenario, plan: &Plan) -> Result<Decision> {
-    let vec = |w: &[[f64; 2]]| CVec::from_iterator(w.len(), w.iter().map(|c| Complex64::new(c[0], c[1])));
+    let vec =
+        |w: &[[f64; 2]]| CVec::from_iterator(w.len(), w.iter().map(|c| Complex64::new(c[0], c[1])));
     let mut sensing = Vec::with_capacity(plan.slots.len());
     for s in &plan.slots {
         sensing.push(match &s.sensing_target {
@@ -93,7 +94,9 @@ pub fn decision_of_plan(sc: &Scenario, plan: &Plan) -> Result<Decision> {
                 sc.targets
                     .iter()
                     .position(|t| &t.name == name)
-                    .ok_or_else(|| Error::Internal(format!("plan senses an unknown target {name}")))?,
+                    .ok_or_else(|| {
+                        Error::Internal(format!("plan senses an unknown target {name}"))
+                    })?,
             ),
         });
     }

@@ -63,7 +63,13 @@ pub fn not_above(
         cause: current.as_ref().err().map(ToString::to_string),
     });
     let start = decision_of_plan(sc, &b)?;
-    let run = alternating_optimisation(sc, &start, Scheme::Proposed, &P4Options::default(), observer);
+    let run = alternating_optimisation(
+        sc,
+        &start,
+        Scheme::Proposed,
+        &P4Options::default(),
+        observer,
+    );
     let from_b = match run {
         Ok(run) => {
             let (mut plan, _) = finish_checked(sc, "proposed", &run.decision)?;

@@ -146,3 +146,19 @@ fn alternation_objectives_do_not_increase_and_p4_reports_its_steps() {
     // Every P4 step has a solver status in the report.
     assert!(run.report.solver_statuses.len() >= p4_steps.load(Ordering::SeqCst));
 }
+
+#[test]
+fn a_plan_gives_back_its_decision() {
+    // finish_plan writes the decision's slots; decision_of_plan reads them
+    // back: the same positions, velocities, schedule and beams (to the
+    // plan's f64 pairs, exactly).
+    let sc = small();
+    let d = heuristic_decision(&sc, Via::Targets).expect("heuristic");
+    let (p, _) = crate::decision::finish_plan(&sc, "heuristic", &d).expect("plan");
+    let back = crate::planner::common::decision_of_plan(&sc, &p).expect("decision");
+    assert_eq!(back.positions, d.positions);
+    assert_eq!(back.velocities, d.velocities);
+    assert_eq!(back.sensing, d.sensing);
+    assert_eq!(back.beams, d.beams);
+    assert_eq!(back.sensing_beams, d.sensing_beams);
+}

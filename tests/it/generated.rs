@@ -96,7 +96,10 @@ fn check(seed: u64, out: &[Outcome]) {
                 !planned,
                 "seed {seed}: {s} claims infeasibility ({proof}) but another scheme planned"
             );
-            assert!(!proof.trim().is_empty(), "seed {seed}: {s}: exit 3 without a proof");
+            assert!(
+                !proof.trim().is_empty(),
+                "seed {seed}: {s}: exit 3 without a proof"
+            );
         }
     }
     let w = |i: usize| match out[i] {
@@ -128,9 +131,7 @@ fn cell(o: &Outcome) -> String {
 #[test]
 fn every_scheme_plans_generated_scenarios_within_the_rules() {
     let t0 = Instant::now();
-    println!(
-        "seed  K  E   N  M   proposed  baseline1  baseline2  heuristic  gap(proposed)"
-    );
+    println!("seed  K  E   N  M   proposed  baseline1  baseline2  heuristic  gap(proposed)");
     for seed in SEEDS {
         let g = generate(seed, RANGES);
         let sc = Scenario::from_toml_str(&g.toml, format!("generated-{seed}.toml").as_ref())
@@ -158,5 +159,10 @@ fn every_scheme_plans_generated_scenarios_within_the_rules() {
         }
         check(seed, &out);
     }
-    println!("{} seeds x {} schemes in {:.1} s", SEEDS.len(), SCHEMES.len(), t0.elapsed().as_secs_f64());
+    println!(
+        "{} seeds x {} schemes in {:.1} s",
+        SEEDS.len(),
+        SCHEMES.len(),
+        t0.elapsed().as_secs_f64()
+    );
 }

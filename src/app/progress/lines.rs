@@ -136,7 +136,10 @@ fn line(event: &Event) -> Option<String> {
             phase,
             done,
             total,
-        } => Some(format!("{scheme}: {} {done} of {total}", phase_words(*phase))),
+        } => Some(format!(
+            "{scheme}: {} {done} of {total}",
+            phase_words(*phase)
+        )),
         Event::Finished { .. }
         | Event::PhaseStarted { .. }
         | Event::SlotIteration { .. }
@@ -249,6 +252,49 @@ mod tests {
 
     fn one(lines: &mut Lines, e: Event) -> Vec<String> {
         lines.lines(&e)
+    }
+
+    #[test]
+    fn progress_candidates_and_baseline_starts_have_lines() {
+        let mut l = Lines::default();
+        let p = Event::Progress {
+            scheme: Scheme::Best,
+            phase: Phase::Search,
+            done: 2016,
+            total: 40320,
+        };
+        assert_eq!(
+            one(&mut l, p),
+            ["best: outer search, trajectory 2016 of 40320"]
+        );
+        // The candidate line names the scheme being planned.
+        one(
+            &mut l,
+            Event::PhaseStarted {
+                scheme: Scheme::Best,
+                phase: Phase::InitialPoint,
+            },
+        );
+        let c = |objective_w| Event::Candidate {
+            index: 2,
+            total: 3,
+            objective_w,
+        };
+        assert_eq!(
+            one(&mut l, c(Some(130.9265))),
+            ["best: candidate 2 of 3: 130.9265 W"]
+        );
+        assert_eq!(one(&mut l, c(None)), ["best: candidate 2 of 3: no plan"]);
+        assert_eq!(
+            recovered(
+                Scheme::Proposed,
+                Recovery::FromBaseline {
+                    baseline: Scheme::Baseline2
+                },
+                None
+            ),
+            "proposed: Algorithm 1 ended above baseline2's plan; Algorithm 1 from that plan"
+        );
     }
 
     #[test]
