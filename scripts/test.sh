@@ -4,7 +4,8 @@
 # (the library's unit tests, the one integration-test binary tests/it that
 # drives the built binary and the fake autopilot, and the benches' smoke
 # runs), schemathesis against `serve`'s OpenAPI document, and the fake
-# autopilot's own pytest suite, and a 20-second fuzz run of every fuzz target.
+# autopilot's own pytest suite, the page's browser tests, and a 20-second
+# fuzz run of every fuzz target.
 #
 # `cargo clippy --all-targets -- -D warnings` is not run here: it needs its
 # own (check-mode) build of every dependency, which took longer than the
@@ -23,6 +24,11 @@ cargo test --tests --benches
 # target/; ~35 s to install on a fresh machine, ~12 s to run).
 scripts/api-check.sh
 sitl/.venv/bin/python -m pytest sitl -q
+# The page in Debian's chromium (playwright-core from web/'s lock file):
+# paper-fig3 planned, uploaded and flown on the page, a target dragged and
+# replanned, a long job cancelled: ~1 min, plus ~35 s for the apt install
+# of chromium on a fresh machine (README, "The page: the mission on a map").
+scripts/browser-test.sh
 # Fuzzing (issue 18): every target of fuzz/ for FUZZ_SECONDS (default 20)
 # each, two at a time, on the committed corpus; the instrumented build
 # reuses the dependencies above (about two minutes). FUZZ_SECONDS=0 skips it
