@@ -20,9 +20,10 @@ use crate::optimize::heuristic::{
 use crate::optimize::p4::P4Options;
 use crate::plan::Plan;
 use crate::planner::alternation::alternating_optimisation;
+use crate::planner::baseline1::plan_baseline1;
 use crate::planner::common::{finish_checked, unless_cancelled};
 use crate::planner::initial::nearest_user_side;
-use crate::planner::proposed::plan_proposed;
+use crate::planner::proposed::{not_above, plan_proposed};
 use crate::scenario::Scenario;
 use crate::scheme::Scheme;
 
@@ -79,7 +80,19 @@ impl Search<'_> {
 
     /// Every order of [`target_orders`]; the lowest propulsion is kept.
     fn orders(&mut self) -> Result<()> {
-        for o in target_orders(self.sc) {
+        let orders = target_orders(self.sc);
+        let total = orders.len();
+        // About twenty progress events, whatever the count (8! = 40320 orders).
+        let stride = total.div_ceil(20).max(1);
+        for (i, o) in orders.into_iter().enumerate() {
+            if (i + 1) % stride == 0 || i + 1 == total {
+                self.observer.observe(&Event::Progress {
+                    scheme: Scheme::Best,
+                    phase: Phase::Search,
+                    done: i + 1,
+                    total,
+                });
+            }
             let c = Choice {
                 order: Some(o),
                 ..Choice::default()
@@ -178,7 +191,10 @@ pub fn search_choice(sc: &Scenario, observer: &dyn Observer) -> Result<(Choice, 
 /// `--scheme best`: the outer search (issue 9) picks the discrete choices,
 /// Algorithm 1 runs from them (straight legs or arcs, the better), and the
 /// result is compared with the proposed scheme's: the better plan is kept,
-/// so best is never worse than proposed.
+/// so best is never worse than proposed. Baseline 1 runs beside them (a
+/// whole alternation: only here, where time is spent for quality), and
+/// Algorithm 1 from its plan where that is lower ([`not_above`]), so best
+/// is never worse than either baseline.
 pub fn plan_best(sc: &Scenario, observer: &dyn Observer) -> Result<Plan> {
     let t0 = Instant::now();
     observer.observe(&Event::PhaseStarted {
@@ -198,19 +214,48 @@ pub fn plan_best(sc: &Scenario, observer: &dyn Observer) -> Result<Plan> {
         seconds,
         same_as_heuristic: same,
     });
-    if same {
-        let mut plan = plan_proposed(sc, observer)?;
+    // Algorithm 1 from the proposed initial point, from the searched one
+    // (unless it is the same) and baseline 1, on both cores; the lowest
+    // plan is kept (never above either baseline: proposed is not above
+    // baseline 2, and Algorithm 1 runs from baseline 1's plan where that
+    // is lower).
+    let ((proposed, searched), b1) = rayon::join(
+        || {
+            rayon::join(
+                || plan_proposed(sc, observer),
+                || (!same).then(|| plan_searched(sc, chosen_traj, &choice, observer)),
+            )
+        },
+        || plan_baseline1(sc, observer),
+    );
+    let b1 = match b1 {
+        Err(e) => Err(unless_cancelled(observer, e)?),
+        ok => ok,
+    };
+    // best's candidates: proposed, baseline 1, the searched start.
+    let candidate = |index: usize, r: &Result<Plan>| {
+        observer.observe(&Event::Candidate {
+            index,
+            total: if same { 2 } else { 3 },
+            objective_w: r.as_ref().ok().map(|p| p.average_power_w),
+        })
+    };
+    candidate(1, &proposed);
+    candidate(2, &b1);
+    if let Some(s) = &searched {
+        candidate(3, s);
+    }
+    let proposed = match proposed {
+        Err(e) => Err(unless_cancelled(observer, e)?),
+        ok => ok,
+    };
+    let Some(searched) = searched else {
+        let mut plan = not_above(sc, proposed, b1, Scheme::Baseline1, observer)?;
         plan.scheme = "best".into();
         plan.solve_seconds = t0.elapsed().as_secs_f64();
         return Ok(plan);
-    }
-    // Algorithm 1 from the proposed initial point and from the searched one,
-    // on both cores; the lower plan is kept.
-    let (proposed, searched) = rayon::join(
-        || plan_proposed(sc, observer),
-        || plan_searched(sc, chosen_traj, &choice, observer),
-    );
-    let proposed = proposed?;
+    };
+    let proposed = not_above(sc, proposed, b1, Scheme::Baseline1, observer)?;
     let mut plan = match searched {
         Ok(p) if p.average_power_w <= proposed.average_power_w => p,
         Ok(_) => {

@@ -81,6 +81,17 @@ impl Lines {
                 }
                 out
             }
+            Event::Candidate {
+                index,
+                total,
+                objective_w,
+            } => {
+                let scheme = self.scheme.map_or("plan".into(), |s| s.to_string());
+                vec![match objective_w {
+                    Some(w) => format!("{scheme}: candidate {index} of {total}: {w:.4} W"),
+                    None => format!("{scheme}: candidate {index} of {total}: no plan"),
+                }]
+            }
             other => line(other).into_iter().collect(),
         }
     }
@@ -120,6 +131,15 @@ fn line(event: &Event) -> Option<String> {
             "baseline2: arcs at v_max, zero-forcing beams {objective_w:.4} W"
         )),
         Event::LowerBound { lower_bound_w } => Some(format!("lower bound {lower_bound_w:.4} W")),
+        Event::Progress {
+            scheme,
+            phase,
+            done,
+            total,
+        } => Some(format!(
+            "{scheme}: {} {done} of {total}",
+            phase_words(*phase)
+        )),
         Event::Finished { .. }
         | Event::PhaseStarted { .. }
         | Event::SlotIteration { .. }
@@ -127,6 +147,19 @@ fn line(event: &Event) -> Option<String> {
         | Event::SearchChose { .. }
         | Event::P4Step { .. }
         | Event::Candidate { .. } => None,
+    }
+}
+
+/// What a phase's candidates are, in a progress line.
+fn phase_words(phase: Phase) -> &'static str {
+    match phase {
+        Phase::Search => "outer search, trajectory",
+        Phase::InitialPoint => "initial point",
+        Phase::LowerBound => "lower bound, step",
+        Phase::P2 => "P2, step",
+        Phase::P4 => "P4, step",
+        Phase::Alternation => "alternation, round",
+        Phase::Assemble => "assembly, step",
     }
 }
 
@@ -200,6 +233,12 @@ fn recovered(scheme: Scheme, recovery: Recovery, cause: Option<&str>) -> String 
             "{scheme}: Algorithm 1 failed from this initial point: {}",
             cause.unwrap_or("no better")
         ),
+        (Recovery::FromBaseline { baseline }, None) => format!(
+            "{scheme}: Algorithm 1 ended above {baseline}'s plan; Algorithm 1 from that plan"
+        ),
+        (Recovery::FromBaseline { baseline }, Some(cause)) => format!(
+            "{scheme}: Algorithm 1 found no plan ({cause}); Algorithm 1 from {baseline}'s plan"
+        ),
         (Recovery::MaximumRatioBeams, cause) => format!(
             "{scheme}: {}; keeping maximum-ratio beams, P4 on the path",
             cause.unwrap_or("P2 failed")
@@ -213,6 +252,49 @@ mod tests {
 
     fn one(lines: &mut Lines, e: Event) -> Vec<String> {
         lines.lines(&e)
+    }
+
+    #[test]
+    fn progress_candidates_and_baseline_starts_have_lines() {
+        let mut l = Lines::default();
+        let p = Event::Progress {
+            scheme: Scheme::Best,
+            phase: Phase::Search,
+            done: 2016,
+            total: 40320,
+        };
+        assert_eq!(
+            one(&mut l, p),
+            ["best: outer search, trajectory 2016 of 40320"]
+        );
+        // The candidate line names the scheme being planned.
+        one(
+            &mut l,
+            Event::PhaseStarted {
+                scheme: Scheme::Best,
+                phase: Phase::InitialPoint,
+            },
+        );
+        let c = |objective_w| Event::Candidate {
+            index: 2,
+            total: 3,
+            objective_w,
+        };
+        assert_eq!(
+            one(&mut l, c(Some(130.9265))),
+            ["best: candidate 2 of 3: 130.9265 W"]
+        );
+        assert_eq!(one(&mut l, c(None)), ["best: candidate 2 of 3: no plan"]);
+        assert_eq!(
+            recovered(
+                Scheme::Proposed,
+                Recovery::FromBaseline {
+                    baseline: Scheme::Baseline2
+                },
+                None
+            ),
+            "proposed: Algorithm 1 ended above baseline2's plan; Algorithm 1 from that plan"
+        );
     }
 
     #[test]
