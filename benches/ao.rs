@@ -2,10 +2,13 @@
 //! the alternating optimisation, the exact evaluations) on the bundled
 //! scenarios, as `plan --scheme proposed` runs it.
 //!
-//! `cargo bench --bench ao` — paper-fig3 3× (median), scale-n300 once
-//! (`ISAC_BENCH_SKIP_N300=1` leaves it out). Per run: wall seconds, AO
-//! rounds, Clarabel's own solve time against the rest (assembly, exact
-//! evaluation, extraction), the objective and its gap to the lower bound.
+//! `cargo bench --bench ao` — paper-fig3 3× (median), scale-n300 and
+//! scale-n600 once each (`ISAC_BENCH_SKIP_N300=1`, `ISAC_BENCH_SKIP_N600=1`
+//! leave them out). Per run: wall seconds, AO rounds, Clarabel's own solve
+//! time against the rest (assembly, exact evaluation, extraction), the
+//! objective and its gap to the lower bound; per scenario the peak resident
+//! memory of its runs (VmHWM, reset before each scenario) and the machine's
+//! load average.
 //! The last run's plan is written to target/bench-plans/NAME-proposed.json.
 
 use std::path::Path;
@@ -34,7 +37,28 @@ fn as_pinned(name: &str, objective_w: f64) -> bool {
     }
 }
 
+/// The process's peak resident set (VmHWM of /proc/self/status), MB.
+fn peak_rss_mb() -> Option<f64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
+    let kb: f64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kb / 1024.0)
+}
+
+/// Resets the peak resident set (Linux: "5" to /proc/self/clear_refs), so
+/// each scenario's peak is its own; false where that is not supported.
+fn reset_peak_rss() -> bool {
+    std::fs::write("/proc/self/clear_refs", "5").is_ok()
+}
+
+/// The 1-minute load average (/proc/loadavg), for the record.
+fn load_average() -> Option<String> {
+    let s = std::fs::read_to_string("/proc/loadavg").ok()?;
+    s.split_whitespace().next().map(str::to_string)
+}
+
 fn run(name: &str, repeats: usize) -> bool {
+    let reset = reset_peak_rss();
     let path = Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("missions")
         .join(format!("{name}.toml"));
@@ -100,10 +124,14 @@ fn run(name: &str, repeats: usize) -> bool {
     }
     walls.sort_by(f64::total_cmp);
     println!(
-        "{name}: median {:.2} s over {repeats} run(s) (min {:.2}, max {:.2})",
+        "{name}: median {:.2} s over {repeats} run(s) (min {:.2}, max {:.2}); peak RSS {}{}; load average {} on {} core(s)",
         walls[walls.len() / 2],
         walls[0],
-        walls[walls.len() - 1]
+        walls[walls.len() - 1],
+        peak_rss_mb().map_or("unknown".into(), |mb| format!("{mb:.0} MB")),
+        if reset { "" } else { " (process peak)" },
+        load_average().unwrap_or_else(|| "unknown".into()),
+        std::thread::available_parallelism().map_or(0, |n| n.get())
     );
     true
 }
@@ -118,6 +146,9 @@ fn main() {
     let mut ok = run("paper-fig3", 3);
     if std::env::var_os("ISAC_BENCH_SKIP_N300").is_none() {
         ok &= run("scale-n300", 1);
+    }
+    if std::env::var_os("ISAC_BENCH_SKIP_N600").is_none() {
+        ok &= run("scale-n600", 1);
     }
     if !ok {
         std::process::exit(1);

@@ -8,12 +8,14 @@
 //! the data are built in), [`blocks`] (one function per constraint),
 //! [`point`] (the SCA point), [`layout`] (the variables and the assembly of
 //! one round), [`solution`] (reading a round's solution back), [`slots`]
-//! (one round by Dantzig–Wolfe decomposition over the slots), [`extract`]
+//! (one round by Dantzig–Wolfe decomposition over the slots, with the
+//! communication slots' cheap columns and bound from [`comm`]), [`extract`]
 //! (rank-one beams), [`sca`] (the SCA loop of one form) and [`forms`] (the
 //! fallback chain of forms, [`solve_p2`]).
 
 pub mod basis;
 pub mod blocks;
+pub mod comm;
 pub mod extract;
 pub mod forms;
 pub mod geometry;

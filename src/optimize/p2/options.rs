@@ -11,8 +11,8 @@ pub struct P2Options {
     pub tau: Option<f64>,
     /// Largest number of SCA rounds.
     pub max_rounds: usize,
-    /// Stop when the transmit part of the objective changes by less than
-    /// this, relative (the propulsion part is constant in P2).
+    /// Stop when the objective (transmit plus the fixed trajectory's
+    /// propulsion) changes by less than this, relative.
     pub rel_tol: f64,
     /// Every user's rate target is multiplied by this (1 = the scenario's);
     /// the alternating optimisation asks for more so that P4 has room.

@@ -1,7 +1,7 @@
 //! The SCA loop of P2 for one form (see [`crate::optimize::p2::forms`]):
 //! each round solves the convex P2 around the previous round's point
 //! (C2a and C11b linearised), jointly or by slot decomposition, until the
-//! transmit power stops changing with a binary schedule; then the beams are
+//! objective stops changing with a binary schedule; then the beams are
 //! extracted from the last round's covariances.
 
 use std::time::Instant;
@@ -156,7 +156,11 @@ fn solve_round(
         settings: &inst.opts.settings,
     };
     if inst.decompose {
-        let r = solve_round_by_slots(&rd, &SlotOptions::default(), &st.slot_start, observer)?;
+        let slot_opts = SlotOptions {
+            constant_w: inst.propulsion_w,
+            ..SlotOptions::default()
+        };
+        let r = solve_round_by_slots(&rd, &slot_opts, &st.slot_start, observer)?;
         st.notes
             .extend(r.notes.iter().map(|m| format!("{what}: {m}")));
         st.slot_start.lambda = Some(r.lambda.clone());
@@ -186,7 +190,7 @@ fn solve_round(
 }
 
 /// Records a solved round, moves the SCA point to its solution and reports
-/// it; whether the loop has converged (the transmit part changed by less
+/// it; whether the loop has converged (the objective changed by less
 /// than the tolerances, with a binary α).
 fn record_round(
     inst: &Instance,
@@ -211,10 +215,11 @@ fn record_round(
     st.point = sca_point_from_covariances(&inst.geo, &covs, &sol.lay, &sol.x);
     st.slot_start.covariances = covs;
     let binary = is_binary(&st.point);
-    // The propulsion part is constant in P2: converge on the transmit part
-    // (relative), or stop once a round gains less than `min_gain_w`.
+    // Converge on the whole objective (relative; the propulsion part is
+    // constant in P2, so this is the transmit part's change against the
+    // whole), or stop once a round gains less than `min_gain_w`.
     let change = (st.prev_tx - tx).abs();
-    let scale = tx.abs().max(1e-300);
+    let scale = objective_w.abs().max(1e-300);
     let converged = change <= inst.opts.rel_tol * scale || change <= inst.opts.min_gain_w;
     st.prev_tx = tx;
     observer.observe(&Event::ScaRound {

@@ -39,6 +39,7 @@ use crate::model::CMat;
 use crate::observe::{checkpoint, Event, Observer};
 use crate::optimize::conic::{nonneg_block, zero_block, Affine, ConicProblem, HermVar};
 use crate::optimize::p2::blocks::{aux_scales, c2c_sum_block};
+use crate::optimize::p2::comm::{pricing_lower_bound, scaled_column};
 use crate::optimize::p2::geometry::Geometry;
 use crate::optimize::p2::layout::{
     c2c_target, push_sensing_rows, push_slot, Layout, P2Frame, RoundData, SlotVars,
@@ -50,16 +51,22 @@ use crate::optimize::p2::point::ScaPoint;
 pub struct SlotOptions {
     /// Largest number of master/pricing iterations per SCA round.
     pub max_iterations: usize,
-    /// Stop when (upper − lower bound) ≤ this × the transmit part of the
-    /// objective (the C11b penalty, a constant at binary α, left out).
+    /// Stop when (upper − lower bound) ≤ this × the whole objective: the
+    /// transmit part (the C11b penalty, a constant at binary α, left out)
+    /// plus `constant_w`.
     pub rel_gap: f64,
+    /// The objective's part that P2 does not change (the propulsion power
+    /// of the fixed trajectory), W; 0 measures the gap against the transmit
+    /// part alone.
+    pub constant_w: f64,
 }
 
 impl Default for SlotOptions {
     fn default() -> Self {
         SlotOptions {
-            max_iterations: 60,
+            max_iterations: 100,
             rel_gap: 1e-7,
+            constant_w: 0.0,
         }
     }
 }
@@ -230,11 +237,13 @@ struct Master {
 }
 
 /// Solves the restricted master over the given columns: the core slots'
-/// full blocks, each communication slot's convex combination of columns,
-/// and C2c's rate rows with the elastic slack at price `penalty`.
+/// full blocks (with C4/C6 if `sensing_rows`), each communication slot's
+/// convex combination of columns, and C2c's rate rows with the elastic
+/// slack at price `penalty`.
 fn solve_master(
     rd: &RoundData,
     core: &[usize],
+    sensing_rows: bool,
     columns: &[Vec<Column>],
     penalty: f64,
 ) -> Result<Master> {
@@ -274,7 +283,9 @@ fn solve_master(
         rows.push(p.n_rows());
         p.push(block);
     }
-    push_sensing_rows(&mut p, sc, &core_vars.iter().collect::<Vec<_>>());
+    if sensing_rows {
+        push_sensing_rows(&mut p, sc, &core_vars.iter().collect::<Vec<_>>());
+    }
     let sol = p.solve("P2 master", rd.settings)?;
     let transmit = core
         .iter()
@@ -296,6 +307,31 @@ fn solve_master(
         theta,
         x: sol.x,
     })
+}
+
+/// The core slots' part of the round solved on its own (their blocks and
+/// C4/C6): valid when they carry no rate rows (P2's default form), since
+/// then they share no row with the communication slots and the master
+/// splits into this SDP, solved once per round, and a linear program over
+/// the columns. None when there is no core slot and no target.
+fn solve_core(rd: &RoundData, core: &[usize]) -> Result<Option<(Vec<SlotVars>, Vec<f64>, f64)>> {
+    if core.is_empty() && rd.sc.e() == 0 {
+        return Ok(None);
+    }
+    let (sc, fr) = (rd.sc, rd.frame);
+    let mut p = ConicProblem::new();
+    let vars: Vec<SlotVars> = core
+        .iter()
+        .map(|&slot| push_slot(&mut p, sc, rd.geo, rd.point, fr, slot))
+        .collect();
+    push_sensing_rows(&mut p, sc, &vars.iter().collect::<Vec<_>>());
+    let sol = p.solve("P2 sensing slots", rd.settings)?;
+    let transmit = core
+        .iter()
+        .zip(&vars)
+        .map(|(&slot, sv)| slot_cost(sv, fr, slot, &sol.x))
+        .sum();
+    Ok(Some((vars, sol.x, transmit)))
 }
 
 /// Per communication slot, the weights θ_{n,j} ≥ 0 with Σ_j θ_{n,j} = 1 of
@@ -346,30 +382,76 @@ fn price_all(rd: &RoundData, comm: &[usize], lambda: &[f64]) -> (Vec<Result<Pric
     (res, wall)
 }
 
+/// Each communication slot's best column value at `lambda`.
+fn best_values(columns: &[Vec<Column>], lambda: &[f64]) -> Vec<f64> {
+    columns
+        .iter()
+        .map(|cols| {
+            cols.iter()
+                .map(|c| c.value(lambda))
+                .fold(f64::INFINITY, f64::min)
+        })
+        .collect()
+}
+
+/// Cheap pricing at `lambda` (see [`crate::optimize::p2::comm`]), in
+/// parallel: adds each slot's scaled column where it beats the slot's best
+/// value `best`. Returns (Σ rc of the added columns ≤ 0, the bound gap
+/// Σ_n (best_n − lower bound_n) ≥ 0 on the round).
+fn price_cheap(
+    rd: &RoundData,
+    all: &[SlotVars],
+    comm: &[usize],
+    columns: &mut [Vec<Column>],
+    best: &[f64],
+    lambda: &[f64],
+) -> (f64, f64) {
+    let fr = rd.frame;
+    let found: Vec<(Option<Column>, f64)> = comm
+        .par_iter()
+        .zip(columns.par_iter())
+        .zip(best.par_iter())
+        .map(|((&slot, cols), &b)| {
+            let base = cols
+                .iter()
+                .min_by(|x, y| x.value(lambda).total_cmp(&y.value(lambda)));
+            let col = base.and_then(|c| scaled_column(&all[slot], fr, rd.point, slot, c, lambda));
+            let gap = (b - pricing_lower_bound(fr, slot, lambda)).max(0.0);
+            (col, gap)
+        })
+        .collect();
+    let (mut gain, mut gap) = (0.0, 0.0);
+    for ((col, g), (cols, b)) in found.into_iter().zip(columns.iter_mut().zip(best)) {
+        gap += g;
+        if let Some(c) = col {
+            gain += (c.value(lambda) - b).min(0.0);
+            cols.push(c);
+        }
+    }
+    (gain, gap)
+}
+
 /// Adds the columns of one pricing batch: every column with `lambda` None
-/// (the previous round's prices), else only those with a negative reduced
-/// cost. Returns Σ rc (≤ 0) and whether every slot was priced.
+/// (the previous round's prices), else only those that beat the slot's
+/// best value `best` at `lambda`. Returns Σ rc (≤ 0, against `best`) and
+/// whether every slot was priced.
 fn add_columns(
     columns: &mut [Vec<Column>],
     priced: Vec<Result<Priced>>,
-    lambda: Option<&[f64]>,
+    lambda: Option<(&[f64], &[f64])>,
     tally: &mut Tally,
 ) -> (f64, bool) {
     let mut rc_sum = 0.0;
     let mut priced_all = true;
-    for (cols, res) in columns.iter_mut().zip(priced) {
+    for (i, (cols, res)) in columns.iter_mut().zip(priced).enumerate() {
         match res {
             Ok((c, it, _)) => {
                 tally.solver_iterations += it;
-                let Some(lambda) = lambda else {
+                let Some((lambda, best)) = lambda else {
                     cols.push(c);
                     continue;
                 };
-                let best = cols
-                    .iter()
-                    .map(|c| c.value(lambda))
-                    .fold(f64::INFINITY, f64::min);
-                let rc = c.value(lambda) - best;
+                let rc = c.value(lambda) - best[i];
                 if rc < 0.0 {
                     rc_sum += rc;
                     cols.push(c);
@@ -386,12 +468,47 @@ fn add_columns(
     (rc_sum, priced_all)
 }
 
-/// The master/pricing iterations of one round until the bounds meet (or
-/// the limit): the last master, the iterations run and the last gap.
-fn iterate(
+/// The core slots' solution when the master is split (see [`solve_core`]).
+type CoreSolution = Option<(Vec<SlotVars>, Vec<f64>, f64)>;
+
+/// One restricted master: the LP over the columns plus the core solved
+/// once (`split`), or the core and the columns together.
+fn master_of(
     rd: &RoundData,
     core: &[usize],
-    comm: &[usize],
+    split: &Option<CoreSolution>,
+    columns: &[Vec<Column>],
+    penalty: f64,
+) -> Result<Master> {
+    match split {
+        Some(core_sol) => {
+            let mut m = solve_master(rd, &[], false, columns, penalty)?;
+            if let Some((_, _, transmit)) = core_sol {
+                m.transmit += transmit;
+            }
+            Ok(m)
+        }
+        None => solve_master(rd, core, true, columns, penalty),
+    }
+}
+
+/// The decomposition's working set: the slots' variables in the joint
+/// layout, the core and communication slots, and the core solved once.
+struct Split<'a> {
+    all: &'a [SlotVars],
+    core: &'a [usize],
+    comm: &'a [usize],
+    core_sol: Option<CoreSolution>,
+}
+
+/// The master/pricing iterations of one round until the bounds meet (or
+/// the limit): the last master, the iterations run and the last gap.
+/// Each iteration prices cheaply ([`price_cheap`]) and stops if the
+/// cheap bound already closes the gap; Clarabel prices the slots only
+/// when the cheap columns gain less than the tolerance.
+fn iterate(
+    rd: &RoundData,
+    sp: &Split,
     columns: &mut [Vec<Column>],
     opts: &SlotOptions,
     tally: &mut Tally,
@@ -400,20 +517,29 @@ fn iterate(
     // Elastic slack's price: ten times the largest marginal price of a nat
     // (see price_scale), raised fourfold after every master that still
     // leans on the slack (at most MAX_ESCALATIONS times).
-    let mut penalty = 10.0 * price_scale(rd.geo, rd.point, rd.frame, comm);
+    let mut penalty = 10.0 * price_scale(rd.geo, rd.point, rd.frame, sp.comm);
+    let offset = opts.constant_w / rd.frame.obj_unit;
     let mut escalations = 0;
     let mut iterations = 0;
     loop {
         checkpoint(observer)?;
         iterations += 1;
-        let master = solve_master(rd, core, columns, penalty)?;
+        let master = master_of(rd, sp.core, &sp.core_sol, columns, penalty)?;
         tally.solver_iterations += master.iterations;
         tally.solver_seconds += master.seconds;
-        let (priced, wall) = price_all(rd, comm, &master.lambda);
-        tally.solver_seconds += wall;
-        let (rc_sum, priced_all) = add_columns(columns, priced, Some(&master.lambda), tally);
-        let scale = master.transmit.abs().max(1e-12);
-        let gap = priced_all.then_some(-rc_sum / scale);
+        let lambda = master.lambda.clone();
+        let best = best_values(columns, &lambda);
+        let (cheap_gain, bound_gap) = price_cheap(rd, sp.all, sp.comm, columns, &best, &lambda);
+        let scale = (master.transmit + offset).abs().max(1e-12);
+        let mut gap = Some(bound_gap / scale);
+        if bound_gap > opts.rel_gap * scale && cheap_gain > -opts.rel_gap * scale {
+            let (priced, wall) = price_all(rd, sp.comm, &lambda);
+            tally.solver_seconds += wall;
+            let (rc_sum, priced_all) = add_columns(columns, priced, Some((&lambda, &best)), tally);
+            if priced_all {
+                gap = Some((-rc_sum).min(bound_gap) / scale);
+            }
+        }
         observer.observe(&Event::SlotIteration {
             iteration: iterations,
             relative_gap: gap,
@@ -455,24 +581,23 @@ fn iterate(
 }
 
 /// The round's solution in the joint layout: the core slots from the
-/// master, every communication slot as its convex combination of columns.
-fn write_back(
-    all: &[SlotVars],
-    core: &[usize],
-    comm: &[usize],
-    columns: &[Vec<Column>],
-    master: &Master,
-    n_vars: usize,
-) -> Vec<f64> {
+/// master (or the core solved once), every communication slot as its
+/// convex combination of columns.
+fn write_back(sp: &Split, columns: &[Vec<Column>], master: &Master, n_vars: usize) -> Vec<f64> {
     let mut x = vec![0.0; n_vars];
-    for (sv, &slot) in master.core.iter().zip(core) {
-        let dst = all[slot].start;
-        x[dst..dst + (sv.end - sv.start)].copy_from_slice(&master.x[sv.start..sv.end]);
+    let (core_vars, core_x) = match &sp.core_sol {
+        Some(Some((vars, cx, _))) => (vars.as_slice(), cx.as_slice()),
+        Some(None) => (&[][..], &[][..]),
+        None => (master.core.as_slice(), master.x.as_slice()),
+    };
+    for (sv, &slot) in core_vars.iter().zip(sp.core) {
+        let dst = sp.all[slot].start;
+        x[dst..dst + (sv.end - sv.start)].copy_from_slice(&core_x[sv.start..sv.end]);
     }
-    for ((cols, ids), &slot) in columns.iter().zip(&master.theta).zip(comm) {
+    for ((cols, ids), &slot) in columns.iter().zip(&master.theta).zip(sp.comm) {
         let th: Vec<f64> = ids.iter().map(|&t| master.x[t].max(0.0)).collect();
         let total: f64 = th.iter().sum();
-        let dst = all[slot].start;
+        let dst = sp.all[slot].start;
         for (c, t) in cols.iter().zip(&th) {
             let w = if total > 0.0 { t / total } else { 0.0 };
             for (xi, ci) in x[dst..dst + c.x.len()].iter_mut().zip(&c.x) {
@@ -520,9 +645,23 @@ pub fn solve_round_by_slots(
         tally.solver_seconds += wall;
         add_columns(&mut columns, priced, None, &mut tally);
     }
-    let (master, iterations, rel_gap) =
-        iterate(rd, &core, &comm, &mut columns, opts, &mut tally, observer)?;
-    let x = write_back(&all, &core, &comm, &columns, &master, n_vars);
+    // The core apart when it carries no rate rows (see solve_core).
+    let core_sol = if fr.sensing_rates {
+        None
+    } else {
+        let t = Instant::now();
+        let sol = solve_core(rd, &core)?;
+        tally.solver_seconds += t.elapsed().as_secs_f64();
+        Some(sol)
+    };
+    let sp = Split {
+        all: &all,
+        core: &core,
+        comm: &comm,
+        core_sol,
+    };
+    let (master, iterations, rel_gap) = iterate(rd, &sp, &mut columns, opts, &mut tally, observer)?;
+    let x = write_back(&sp, &columns, &master, n_vars);
     Ok(SlotRound {
         x,
         lay: Layout::of_slots(all, &fr.units, fr.basis.clone()),

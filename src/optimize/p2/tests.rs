@@ -48,6 +48,18 @@ fn hover_decision(sc: &Scenario, q: [f64; 2], n: usize) -> Decision {
     }
 }
 
+/// P2's options for the closed-form checks of the beams: the SCA stops on
+/// the whole objective's relative change (1e-6 by default), and here the
+/// transmit part is ~1e-8 of the hovering UAV's ~170 W, so a check of the
+/// powers themselves needs a tolerance of ~1e-12 of the whole (~1e-4 of
+/// the transmit part).
+fn transmit_accurate() -> P2Options {
+    P2Options {
+        rel_tol: 1e-12,
+        ..P2Options::default()
+    }
+}
+
 #[test]
 fn one_user_identical_slots_closed_form() {
     // One user, no interference, 4 identical slots at q: by concavity of log the
@@ -57,7 +69,7 @@ fn one_user_identical_slots_closed_form() {
     // σ² = 1e-14 W → P = 4.1667e-6 W per slot.
     let sc = scenario(&[([30.0, 0.0], 1.0)], false, 4);
     let d = hover_decision(&sc, [0.0, 0.0], 4);
-    let r = solve_p2(&sc, &d, &P2Options::default(), &Silent).unwrap();
+    let r = solve_p2(&sc, &d, &transmit_accurate(), &Silent).unwrap();
     let want = (2f64.powf(1.0) - 1.0) * 1e-14 / 2.4e-9;
     for (n, ws) in r.covariances.iter().enumerate() {
         let p: f64 = (0..6).map(|i| ws[0][(i, i)].re).sum();
@@ -92,7 +104,7 @@ fn two_orthogonal_users_decouple_into_single_user_answers() {
     assert!(overlap <= 1e-9, "channels not orthogonal: {overlap}");
     assert!((h1.norm_squared() - 3.75e-9).abs() <= 1e-9 * 3.75e-9);
     let d = hover_decision(&sc, q, 4);
-    let r = solve_p2(&sc, &d, &P2Options::default(), &Silent).unwrap();
+    let r = solve_p2(&sc, &d, &transmit_accurate(), &Silent).unwrap();
     let want = [1e-14 * 1600.0 / 6e-6, 1e-14 * 3600.0 / 6e-6];
     for (n, ws) in r.covariances.iter().enumerate() {
         for (k, w) in ws.iter().enumerate() {

@@ -1,0 +1,257 @@
+//! Fast columns and a closed-form bound for the communication slots of the
+//! slot decomposition ([`crate::optimize::p2::slots`]): a communication
+//! slot's part of one SCA round of P2 carries only the SINR rows C2a
+//! (linearised), C2b, the per-slot log of C2c and C1, so
+//!
+//! - **a column from any covariances** W_k: with C2b tight (φ̄_k = 1 +
+//!   interference) the largest μ'_k that the linearised C2a admits is a
+//!   root of a quadratic ([`largest_mu`]), and r_k = ln(1 + μ_k); such a
+//!   column meets every row of the round, wherever W is;
+//! - **cheap pricing**: scaling each user's covariance of the slot's best
+//!   column by a factor β_k moves power and rate between slots; a
+//!   coordinate search over β ([`scaled_column`]) finds columns of negative
+//!   reduced cost in microseconds, without a conic solve;
+//! - **a lower bound on the pricing problem** ([`pricing_lower_bound`]):
+//!   dropping the interference, C1 and the SCA's conservatism (μ ≤
+//!   Tr(W H̄) ≤ Tr(H̄)·Tr(W) for W ⪰ 0 and rank-one H̄), min cost·Tr(W) −
+//!   λ ln(1 + μ) is separable per user and solved in closed form. It bounds
+//!   the round from below exactly as the SDP pricing does (Lagrangian
+//!   duality), only less tightly, so the decomposition stops without any
+//!   conic pricing once the round is solved to its tolerance.
+
+use crate::optimize::conic::HermVar;
+use crate::optimize::p2::blocks::aux_scales;
+use crate::optimize::p2::layout::{P2Frame, SlotVars};
+use crate::optimize::p2::point::ScaPoint;
+use crate::optimize::p2::slots::Column;
+use num_complex::Complex64;
+
+/// The largest μ' ≥ 0 of the linearised C2a (see
+/// [`crate::optimize::p2::blocks::c2a_block`]) at φ' = `phi`:
+/// ½(μ' + φ')² ≤ a + μ'ᵗμ' + φ'ᵗφ' − ½(μ'ᵗ² + φ'ᵗ²) with a = Tr(W H̄)/(st).
+/// With u = μ' + φ': ½u² − μ'ᵗu ≤ R₂ := a + (φ'ᵗ − μ'ᵗ)φ' − ½(μ'ᵗ² + φ'ᵗ²),
+/// so u ≤ μ'ᵗ + √(μ'ᵗ² + 2R₂). None if no μ' ≥ 0 satisfies it.
+pub fn largest_mu(a: f64, phi: f64, mu_t: f64, phi_t: f64) -> Option<f64> {
+    let r2 = a + (phi_t - mu_t) * phi - 0.5 * (mu_t * mu_t + phi_t * phi_t);
+    let disc = mu_t * mu_t + 2.0 * r2;
+    if disc < 0.0 {
+        return None;
+    }
+    let mu = mu_t + disc.sqrt() - phi;
+    (mu >= 0.0).then_some(mu)
+}
+
+/// A lower bound on min_p≥0 c·p − λ ln(1 + g·p), one user's part of the
+/// relaxed pricing problem: p* = λ/c − 1/g where λg > c (value
+/// c·p* − λ ln(λg/c)), else 0 at p = 0.
+pub fn user_pricing_bound(c: f64, g: f64, lambda: f64) -> f64 {
+    if lambda <= 0.0 || lambda * g <= c {
+        return 0.0;
+    }
+    let p = lambda / c - 1.0 / g;
+    c * p - lambda * (lambda * g / c).ln()
+}
+
+/// A lower bound on slot `slot`'s pricing problem min cost − Σ_k λ_k r_k
+/// over the round's blocks (objective units): the sum of
+/// [`user_pricing_bound`] with c the objective's price of one unit of
+/// Tr(W'_k) and g_k = ω_n Tr(H̄_k) ≥ λ_max(ω_n H̄_k).
+pub fn pricing_lower_bound(fr: &P2Frame, slot: usize, lambda: &[f64]) -> f64 {
+    let omega = fr.units[slot];
+    let c = omega / (fr.n as f64 * fr.obj_unit);
+    fr.hbar[slot]
+        .iter()
+        .zip(lambda)
+        .map(|(hb, &l)| user_pricing_bound(c, omega * hb.trace().re.max(0.0), l))
+        .sum()
+}
+
+/// What a communication slot's columns are built from: for its best
+/// column, Tr(W'_i ω H̄_k) (`q[i][k]`) and Tr(W'_k), and the SCA point's
+/// scaled auxiliaries there.
+#[derive(Debug, Clone)]
+pub struct SlotCoefficients {
+    /// q\[i\]\[k\] = Tr(W'_i ω_n H̄_k), user i's signal at user k (÷σ²).
+    pub q: Vec<Vec<f64>>,
+    /// Tr(W'_k).
+    pub tr: Vec<f64>,
+    /// (t, s, μ'ᵗ, φ'ᵗ) per user (see [`aux_scales`]).
+    pub aux: Vec<(f64, f64, f64, f64)>,
+}
+
+/// Slot-local copies of the slot's W' variables (indices from the slot's start).
+fn local_w(sv: &SlotVars) -> Vec<HermVar> {
+    sv.w.iter()
+        .map(|w| HermVar {
+            start: w.start - sv.start,
+            ..*w
+        })
+        .collect()
+}
+
+/// The coefficients of `col` (a column of slot `slot`, variables `sv`).
+pub fn coefficients(
+    sv: &SlotVars,
+    fr: &P2Frame,
+    point: &ScaPoint,
+    slot: usize,
+    col: &Column,
+) -> SlotCoefficients {
+    let w = local_w(sv);
+    let omega = Complex64::new(fr.units[slot], 0.0);
+    let hb: Vec<_> = fr.hbar[slot].iter().map(|h| h * omega).collect();
+    let q = w
+        .iter()
+        .map(|wi| hb.iter().map(|h| wi.inner(h).eval(&col.x)).collect())
+        .collect();
+    let tr = w.iter().map(|wi| wi.trace().eval(&col.x)).collect();
+    let aux = (0..w.len())
+        .map(|k| {
+            let (mu, phi) = (point.mu[slot][k], point.phi[slot][k]);
+            let (t, s) = aux_scales(mu, phi);
+            (t, s, mu / t, phi / s)
+        })
+        .collect();
+    SlotCoefficients { q, tr, aux }
+}
+
+/// The column's cost and rates when user k's covariance is scaled by
+/// β_k: (cost, r, μ', φ'), or None if C1 or the linearised C2a fails.
+/// C2b is tight: φ' = (1 + Σ_{i≠k} β_i q_ik)/s.
+fn scaled_values(
+    co: &SlotCoefficients,
+    beta: &[f64],
+    fr: &P2Frame,
+    slot: usize,
+) -> Option<(f64, Vec<f64>, Vec<f64>, Vec<f64>)> {
+    let omega = fr.units[slot];
+    let trace: f64 = co.tr.iter().zip(beta).map(|(t, b)| t * b).sum();
+    if trace * omega > fr.p_max {
+        return None;
+    }
+    let k = beta.len();
+    let (mut r, mut mus, mut phis) = (vec![0.0; k], vec![0.0; k], vec![0.0; k]);
+    for kk in 0..k {
+        let (t, s, mu_t, phi_t) = co.aux[kk];
+        let interference: f64 = (0..k)
+            .filter(|&i| i != kk)
+            .map(|i| beta[i] * co.q[i][kk])
+            .sum();
+        let phi = (1.0 + interference) / s;
+        let a = beta[kk] * co.q[kk][kk] / (s * t);
+        // A hair inside the cone, as in column_of_covariances.
+        let mu = largest_mu(a, phi, mu_t, phi_t)? * (1.0 - 1e-9);
+        mus[kk] = mu;
+        phis[kk] = phi;
+        r[kk] = (t * mu).ln_1p() * (1.0 - 1e-9);
+    }
+    Some((trace * omega / (fr.n as f64 * fr.obj_unit), r, mus, phis))
+}
+
+/// The factors the coordinate search of [`scaled_column`] tries per user.
+const FACTORS: [f64; 8] = [0.25, 0.5, 0.8, 0.95, 1.05, 1.25, 2.0, 4.0];
+
+/// Passes of the coordinate search over the users.
+const PASSES: usize = 3;
+
+/// Cheap pricing of one communication slot at prices `lambda`: from `base`
+/// (its best column), each user's covariance scaled by the factor that
+/// lowers cost − λ·r most, user by user, [`PASSES`] times. Returns the
+/// column (every row of the round holds there, see [`scaled_values`]) if it
+/// is better than `base` at `lambda`.
+pub fn scaled_column(
+    sv: &SlotVars,
+    fr: &P2Frame,
+    point: &ScaPoint,
+    slot: usize,
+    base: &Column,
+    lambda: &[f64],
+) -> Option<Column> {
+    let co = coefficients(sv, fr, point, slot, base);
+    let k = co.tr.len();
+    let value = |beta: &[f64]| {
+        scaled_values(&co, beta, fr, slot)
+            .map(|(c, r, _, _)| c - r.iter().zip(lambda).map(|(r, l)| r * l).sum::<f64>())
+    };
+    let mut beta = vec![1.0; k];
+    let mut best = value(&beta)?;
+    for _ in 0..PASSES {
+        let mut moved = false;
+        for kk in 0..k {
+            let b0 = beta[kk];
+            let mut pick = b0;
+            for f in FACTORS {
+                beta[kk] = b0 * f;
+                if let Some(v) = value(&beta) {
+                    if v < best {
+                        best = v;
+                        pick = beta[kk];
+                    }
+                }
+            }
+            beta[kk] = pick;
+            moved |= pick != b0;
+        }
+        if !moved {
+            break;
+        }
+    }
+    if best >= base.value(lambda) {
+        return None;
+    }
+    let (cost, r, mus, phis) = scaled_values(&co, &beta, fr, slot)?;
+    let mut x = base.x.clone();
+    for (wi, b) in local_w(sv).iter().zip(&beta) {
+        let len = HermVar::len(wi.m, wi.real);
+        for v in &mut x[wi.start..wi.start + len] {
+            *v *= b;
+        }
+    }
+    for kk in 0..k {
+        x[sv.mu[kk] - sv.start] = mus[kk];
+        x[sv.phi[kk] - sv.start] = phis[kk];
+        x[sv.r[kk] - sv.start] = r[kk];
+    }
+    Some(Column { x, cost, r })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn largest_mu_hand_values() {
+        // At the SCA point (μ'ᵗ, φ'ᵗ) = (1, 1) with a = μ'ᵗφ'ᵗ = 1, φ' = 1:
+        // R₂ = 1 + 0 − 1 = 0, u = 1 + √1 = 2, μ' = 1 (the point itself).
+        assert!((largest_mu(1.0, 1.0, 1.0, 1.0).unwrap() - 1.0).abs() < 1e-15);
+        // a = 2 (twice the signal), φ' = 1: R₂ = 2 − 1 = 1, u = 1 + √3,
+        // μ' = √3 = 1.7320508; check ½u² = 2 + √3 = a + μ' + φ' − 1 (tight).
+        let mu = largest_mu(2.0, 1.0, 1.0, 1.0).unwrap();
+        assert!((mu - 3f64.sqrt()).abs() < 1e-15);
+        let u = mu + 1.0;
+        assert!((0.5 * u * u - (2.0 + mu + 1.0 - 1.0)).abs() < 1e-12);
+        // a = 0.4 < ½μ'ᵗ² + ... : R₂ = 0.4 − 1 = −0.6, disc = 1 − 1.2 < 0: None.
+        assert_eq!(largest_mu(0.4, 1.0, 1.0, 1.0), None);
+        // a = 0.6, φ' = 1: R₂ = −0.4, disc = 0.2, μ' = 1 + 0.4472136 − 1 = 0.4472136.
+        let mu = largest_mu(0.6, 1.0, 1.0, 1.0).unwrap();
+        assert!((mu - 0.2f64.sqrt()).abs() < 1e-15);
+        // Interference doubled (φ' = 2, point (1, 1), a = 1): R₂ = 1 + 0 − 1 = 0,
+        // u = 2, μ' = 0 (just feasible); φ' = 2.5: μ' < 0, None.
+        assert!(largest_mu(1.0, 2.0, 1.0, 1.0).unwrap().abs() < 1e-15);
+        assert_eq!(largest_mu(1.0, 2.5, 1.0, 1.0), None);
+    }
+
+    #[test]
+    fn user_pricing_bound_hand_values() {
+        // c = 1, g = 1, λ = 2: p* = 2 − 1 = 1, value 1 − 2 ln 2 = −0.3862944.
+        let v = user_pricing_bound(1.0, 1.0, 2.0);
+        assert!((v - (1.0 - 2.0 * 2f64.ln())).abs() < 1e-15);
+        assert!((v + 0.3862944).abs() < 1e-7);
+        // λg ≤ c: no power pays, 0.
+        assert_eq!(user_pricing_bound(2.0, 1.0, 1.5), 0.0);
+        assert_eq!(user_pricing_bound(1.0, 1.0, 0.0), 0.0);
+        // It is the minimum: c·p − λ ln(1 + g p) at p* ± 0.1 is larger.
+        let f = |p: f64| p - 2.0 * (1.0 + p).ln();
+        assert!(f(0.9) > v && f(1.1) > v);
+    }
+}
