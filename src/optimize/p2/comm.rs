@@ -42,8 +42,8 @@ pub fn largest_mu(a: f64, phi: f64, mu_t: f64, phi_t: f64) -> Option<f64> {
 }
 
 /// A lower bound on min_p≥0 c·p − λ ln(1 + g·p), one user's part of the
-/// relaxed pricing problem: p* = λ/c − 1/g where λg > c (value
-/// c·p* − λ ln(λg/c)), else 0 at p = 0.
+/// relaxed pricing problem without the SCA's linearisation: p* = λ/c − 1/g
+/// where λg > c (value c·p* − λ ln(λg/c)), else 0 at p = 0.
 pub fn user_pricing_bound(c: f64, g: f64, lambda: f64) -> f64 {
     if lambda <= 0.0 || lambda * g <= c {
         return 0.0;
@@ -52,17 +52,70 @@ pub fn user_pricing_bound(c: f64, g: f64, lambda: f64) -> f64 {
     c * p - lambda * (lambda * g / c).ln()
 }
 
+/// The least signal a = Tr(W H̄)/(st) for which the linearised C2a admits
+/// μ' (any φ' ≥ 1/s; interference dropped): min over φ' of ½(μ' + φ')² −
+/// μ'ᵗμ' − φ'ᵗφ' + ½(μ'ᵗ² + φ'ᵗ²), at φ' = max(1/s, φ'ᵗ − μ'); where
+/// φ'ᵗ − μ' ≥ 1/s it is μ'(φ'ᵗ − μ'ᵗ) + ½μ'ᵗ². Convex in μ'.
+pub fn least_signal(mu: f64, inv_s: f64, mu_t: f64, phi_t: f64) -> f64 {
+    let phi = inv_s.max(phi_t - mu);
+    0.5 * (mu + phi).powi(2) - mu_t * mu - phi_t * phi + 0.5 * (mu_t * mu_t + phi_t * phi_t)
+}
+
+/// One user's part of the pricing problem with the linearised C2a kept
+/// and the interference and C1 dropped (a relaxation, so a lower bound):
+/// min over μ' ≥ 0 of c·(st/g)·max(0, [`least_signal`]) − λ ln(1 + tμ'),
+/// a convex function of μ', minimised by golden section on a bracket
+/// grown from max(1, 2μ'ᵗ). (t, s, μ'ᵗ, φ'ᵗ) as in [`SlotCoefficients`].
+pub fn user_sca_bound(c: f64, g: f64, lambda: f64, aux: (f64, f64, f64, f64)) -> f64 {
+    let (t, s, mu_t, phi_t) = aux;
+    if lambda <= 0.0 || g <= 0.0 {
+        return 0.0;
+    }
+    let f = |mu: f64| {
+        c * (s * t / g) * least_signal(mu, 1.0 / s, mu_t, phi_t).max(0.0)
+            - lambda * (t * mu).ln_1p()
+    };
+    let mut hi = mu_t.max(0.5) * 2.0;
+    let mut grown = 0;
+    while f(hi) < f(0.5 * hi) && grown < 200 {
+        hi *= 2.0;
+        grown += 1;
+    }
+    let (mut a, mut b) = (0.0, hi);
+    let ratio = 0.5 * (5f64.sqrt() - 1.0);
+    for _ in 0..100 {
+        let x1 = b - ratio * (b - a);
+        let x2 = a + ratio * (b - a);
+        if f(x1) <= f(x2) {
+            b = x2;
+        } else {
+            a = x1;
+        }
+    }
+    // The minimiser is located to ~1e-20 of the bracket; a hair below
+    // its value (and never above f(0) = c·(st/g)·max(0, least_signal(0))).
+    let v = f(0.5 * (a + b)).min(f(0.0));
+    v - 1e-12 * v.abs()
+}
+
 /// A lower bound on slot `slot`'s pricing problem min cost − Σ_k λ_k r_k
-/// over the round's blocks (objective units): the sum of
-/// [`user_pricing_bound`] with c the objective's price of one unit of
-/// Tr(W'_k) and g_k = ω_n Tr(H̄_k) ≥ λ_max(ω_n H̄_k).
-pub fn pricing_lower_bound(fr: &P2Frame, slot: usize, lambda: &[f64]) -> f64 {
+/// over the round's blocks (objective units): the sum over users of
+/// [`user_sca_bound`] (or of [`user_pricing_bound`] where it is larger,
+/// both valid), with c the objective's price of one unit of Tr(W'_k) and
+/// g_k = ω_n Tr(H̄_k) ≥ λ_max(ω_n H̄_k).
+pub fn pricing_lower_bound(fr: &P2Frame, point: &ScaPoint, slot: usize, lambda: &[f64]) -> f64 {
     let omega = fr.units[slot];
     let c = omega / (fr.n as f64 * fr.obj_unit);
     fr.hbar[slot]
         .iter()
         .zip(lambda)
-        .map(|(hb, &l)| user_pricing_bound(c, omega * hb.trace().re.max(0.0), l))
+        .enumerate()
+        .map(|(k, (hb, &l))| {
+            let g = omega * hb.trace().re.max(0.0);
+            let (mu, phi) = (point.mu[slot][k], point.phi[slot][k]);
+            let (t, s) = aux_scales(mu, phi);
+            user_pricing_bound(c, g, l).max(user_sca_bound(c, g, l, (t, s, mu / t, phi / s)))
+        })
         .sum()
 }
 
@@ -239,6 +292,36 @@ mod tests {
         // u = 2, μ' = 0 (just feasible); φ' = 2.5: μ' < 0, None.
         assert!(largest_mu(1.0, 2.0, 1.0, 1.0).unwrap().abs() < 1e-15);
         assert_eq!(largest_mu(1.0, 2.5, 1.0, 1.0), None);
+    }
+
+    #[test]
+    fn least_signal_hand_values() {
+        // Point (μ'ᵗ, φ'ᵗ) = (1, 1), s = 2 (φ' ≥ 0.5):
+        // μ' = 1: φ' = max(0.5, 0) = 0.5: ½·1.5² − 1 − 0.5 + 1 = 0.625.
+        assert!((least_signal(1.0, 0.5, 1.0, 1.0) - 0.625).abs() < 1e-15);
+        // μ' = 0.25: φ' = max(0.5, 0.75) = 0.75, the linear branch
+        // μ'(φ'ᵗ − μ'ᵗ) + ½μ'ᵗ² = 0 + 0.5 = 0.5; directly ½·1² − 0.25 − 0.75 + 1 = 0.5.
+        assert!((least_signal(0.25, 0.5, 1.0, 1.0) - 0.5).abs() < 1e-15);
+        // At the point itself μ' = 1 with φ' free would need a = μ'ᵗφ'ᵗ = 1
+        // at φ' = 1; the least over φ' ≥ 1/s = 0.5 is lower (0.625 ≤ 1).
+        assert!(least_signal(1.0, 0.5, 1.0, 1.0) <= 1.0);
+    }
+
+    #[test]
+    fn user_sca_bound_hand_value() {
+        // t = s = 1, point (1, 1), c = g = 1, λ = 1: φ' = max(1, 1 − μ') = 1,
+        // least_signal = ½(μ' + 1)² − μ' − 1 + 1 = ½μ'² + ½, so
+        // f(μ') = ½μ'² + ½ − ln(1 + μ'); f' = μ' − 1/(1 + μ') = 0 at
+        // μ'² + μ' − 1 = 0, μ' = (√5 − 1)/2 = 0.618034:
+        // f = ½·0.381966 + ½ − ln 1.618034 = 0.690983 − 0.481212 = 0.209771.
+        let v = user_sca_bound(1.0, 1.0, 1.0, (1.0, 1.0, 1.0, 1.0));
+        let m = 0.5 * (5f64.sqrt() - 1.0);
+        let want = 0.5 * m * m + 0.5 - (1.0 + m).ln();
+        assert!((v - want).abs() < 1e-9, "{v} vs {want}");
+        assert!((want - 0.209771).abs() < 1e-6);
+        // It is not below the relaxation without the linearisation
+        // (1 − ln 1 = 0 here at λg = c: user_pricing_bound = 0 ≤ 0.2098).
+        assert!(user_pricing_bound(1.0, 1.0, 1.0) <= v);
     }
 
     #[test]

@@ -416,7 +416,7 @@ fn price_cheap(
                 .iter()
                 .min_by(|x, y| x.value(lambda).total_cmp(&y.value(lambda)));
             let col = base.and_then(|c| scaled_column(&all[slot], fr, rd.point, slot, c, lambda));
-            let gap = (b - pricing_lower_bound(fr, slot, lambda)).max(0.0);
+            let gap = (b - pricing_lower_bound(fr, rd.point, slot, lambda)).max(0.0);
             (col, gap)
         })
         .collect();
@@ -639,12 +639,6 @@ pub fn solve_round_by_slots(
             )]
         })
         .collect();
-    // Columns at the previous round's prices.
-    if let Some(lambda) = &start.lambda {
-        let (priced, wall) = price_all(rd, &comm, lambda);
-        tally.solver_seconds += wall;
-        add_columns(&mut columns, priced, None, &mut tally);
-    }
     // The core apart when it carries no rate rows (see solve_core).
     let core_sol = if fr.sensing_rates {
         None
