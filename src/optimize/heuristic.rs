@@ -728,6 +728,9 @@ struct MaxRatio<'a> {
     fixed: Vec<Option<Vec<CVec>>>,
     /// h_k/‖h_k‖ per slot.
     dirs: Vec<Vec<CVec>>,
+    /// Per slot, |h_kᴴ d_j|² (user k, direction j) in a communication slot,
+    /// or user k's rate with the fixed beams of a sensing slot (`fixed[i][k][0]`).
+    gains: Vec<Vec<Vec<f64>>>,
 }
 
 impl<'a> MaxRatio<'a> {
@@ -777,11 +780,26 @@ impl<'a> MaxRatio<'a> {
                     .collect()
             })
             .collect();
+        let noise = sc.user_noise_w();
+        let gains = (0..n)
+            .map(|i| {
+                (0..k)
+                    .map(|kk| match &fixed[i] {
+                        Some(b) => vec![rate(sinr(&chans[i][kk], b, kk, None, noise))],
+                        None => dirs[i]
+                            .iter()
+                            .map(|d| chans[i][kk].dotc(d).norm_sqr())
+                            .collect(),
+                    })
+                    .collect()
+            })
+            .collect();
         Ok(MaxRatio {
             sc,
             chans,
             fixed,
             dirs,
+            gains,
         })
     }
 
@@ -808,6 +826,28 @@ impl<'a> MaxRatio<'a> {
             / n as f64
     }
 
+    /// User kk's average rate with the beams of powers `p` (as
+    /// `avg_rate(&build(p), kk)`, from the gains table, without building
+    /// the beams: the powers' bisection calls it ~10⁵ times).
+    fn avg_rate_at(&self, p: &[f64], kk: usize) -> f64 {
+        let noise = self.sc.user_noise_w();
+        let total: f64 = self
+            .gains
+            .iter()
+            .zip(&self.fixed)
+            .map(|(g, f)| match f {
+                Some(_) => g[kk][0],
+                None => {
+                    let g = &g[kk];
+                    let interference: f64 =
+                        (0..p.len()).filter(|&j| j != kk).map(|j| p[j] * g[j]).sum();
+                    rate(p[kk] * g[kk] / (interference + noise))
+                }
+            })
+            .sum();
+        total / self.gains.len() as f64
+    }
+
     /// The powers, user by user, each the least (bisection in [0, P_max])
     /// that meets its `target` rate with the others' current powers, in
     /// rounds until no power changes and every rate meets R_min (at most
@@ -823,7 +863,7 @@ impl<'a> MaxRatio<'a> {
             for kk in 0..k {
                 let mut trial = p.clone();
                 trial[kk] = 0.0;
-                if self.avg_rate(&self.build(&trial), kk) >= target[kk] {
+                if self.avg_rate_at(&trial, kk) >= target[kk] {
                     p[kk] = 0.0;
                     continue;
                 }
@@ -831,7 +871,7 @@ impl<'a> MaxRatio<'a> {
                 for _ in 0..100 {
                     let mid = 0.5 * (lo + hi);
                     trial[kk] = mid;
-                    if self.avg_rate(&self.build(&trial), kk) >= target[kk] {
+                    if self.avg_rate_at(&trial, kk) >= target[kk] {
                         hi = mid;
                     } else {
                         lo = mid;
@@ -895,6 +935,27 @@ pub fn decision_of_trajectory(sc: &Scenario, traj: Trajectory) -> Result<Decisio
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn avg_rate_at_matches_the_built_beams() {
+        // The gains table gives the same average rate as building the beams
+        // w_k = √p_k h_k/‖h_k‖ and evaluating eq. (sinr) slot by slot
+        // (paper-fig3's heuristic trajectory, its sensing slots included).
+        let path =
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("missions/paper-fig3.toml");
+        let sc = Scenario::from_path(&path).expect("bundled scenario");
+        let traj = heuristic_trajectory(&sc, Via::Targets).expect("trajectory");
+        let mrt = MaxRatio::new(&sc, &traj).expect("channels");
+        for p in [[1e-4, 2e-4], [0.0, 3e-5], [5e-3, 0.0]] {
+            for kk in 0..2 {
+                let (a, b) = (mrt.avg_rate_at(&p, kk), mrt.avg_rate(&mrt.build(&p), kk));
+                assert!(
+                    (a - b).abs() <= 1e-12 * b.abs().max(1.0),
+                    "{p:?} user {kk}: {a} vs {b}"
+                );
+            }
+        }
+    }
 
     #[test]
     fn shortest_order_exhaustive_beats_greedy() {
