@@ -156,8 +156,11 @@ fn solve_round(
         settings: &inst.opts.settings,
     };
     if inst.decompose {
+        // Each round to the SCA's own tolerance on the whole objective (a
+        // round solved more finely than the loop's stop rule is wasted).
         let slot_opts = SlotOptions {
             constant_w: inst.propulsion_w,
+            rel_gap: inst.opts.rel_tol,
             ..SlotOptions::default()
         };
         let r = solve_round_by_slots(&rd, &slot_opts, &st.slot_start, observer)?;

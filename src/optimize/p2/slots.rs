@@ -19,11 +19,20 @@
 //! - **Pricing**: for each communication slot, independently (in parallel),
 //!   min cost_n(x) − Σ_k λ_k r_k\[n\] over that slot's P2 blocks — a small SDP
 //!   with K PSD cones. Its optimum minus the best known column's value is the
-//!   slot's reduced cost rc_n ≤ 0; a column with rc_n < 0 is added.
+//!   slot's reduced cost rc_n ≤ 0; a column with rc_n < 0 is added. First
+//!   cheaply ([`crate::optimize::p2::comm`]: the best column's covariances
+//!   rescaled per user, no conic solve, and a closed-form lower bound on
+//!   the pricing optimum); Clarabel prices only when the cheap columns
+//!   gain less than the tolerance, and only the slots whose cheap bound
+//!   leaves most of the gap ([`slots_to_price`]).
 //! - **Bounds**: the master's objective is an upper bound on the round's
 //!   optimum (its solution is feasible: a convex combination of feasible
-//!   points of a convex set), master + Σ_n rc_n a lower bound (Lagrangian
-//!   duality); stop when they are within `rel_gap`.
+//!   points of a convex set), master + Σ_n (a lower bound on slot n's
+//!   pricing optimum − its best column) a lower bound (Lagrangian duality);
+//!   stop when they are within `rel_gap` of the whole objective.
+//! - **Split core**: in P2's default form the core slots carry no rate
+//!   rows, so they share no row with the communication slots: their SDP
+//!   is solved once per round and the master is a linear program.
 //!
 //! The round's solution is written back in the joint problem's layout
 //! ([`Layout`]), so the SCA update, the rank-one extraction and every report
@@ -396,8 +405,8 @@ fn best_values(columns: &[Vec<Column>], lambda: &[f64]) -> Vec<f64> {
 
 /// Cheap pricing at `lambda` (see [`crate::optimize::p2::comm`]), in
 /// parallel: adds each slot's scaled column where it beats the slot's best
-/// value `best`. Returns (Σ rc of the added columns ≤ 0, the bound gap
-/// Σ_n (best_n − lower bound_n) ≥ 0 on the round).
+/// value `best`. Returns Σ rc of the added columns (≤ 0) and per slot the
+/// bound gap best_n − lower bound_n ≥ 0 (their sum bounds the round's gap).
 fn price_cheap(
     rd: &RoundData,
     all: &[SlotVars],
@@ -405,7 +414,7 @@ fn price_cheap(
     columns: &mut [Vec<Column>],
     best: &[f64],
     lambda: &[f64],
-) -> (f64, f64) {
+) -> (f64, Vec<f64>) {
     let fr = rd.frame;
     let found: Vec<(Option<Column>, f64)> = comm
         .par_iter()
@@ -420,52 +429,75 @@ fn price_cheap(
             (col, gap)
         })
         .collect();
-    let (mut gain, mut gap) = (0.0, 0.0);
+    let mut gain = 0.0;
+    let mut gaps = Vec::with_capacity(found.len());
     for ((col, g), (cols, b)) in found.into_iter().zip(columns.iter_mut().zip(best)) {
-        gap += g;
+        gaps.push(g);
         if let Some(c) = col {
             gain += (c.value(lambda) - b).min(0.0);
             cols.push(c);
         }
     }
-    (gain, gap)
+    (gain, gaps)
 }
 
-/// Adds the columns of one pricing batch: every column with `lambda` None
-/// (the previous round's prices), else only those that beat the slot's
-/// best value `best` at `lambda`. Returns Σ rc (≤ 0, against `best`) and
-/// whether every slot was priced.
-fn add_columns(
+/// The communication slots (indices into `comm`) to price exactly: those
+/// with the largest cheap bound gaps, until the others' gaps sum to at
+/// most `keep` (their cheap bounds then stand in the round's bound).
+pub fn slots_to_price(gaps: &[f64], keep: f64) -> Vec<usize> {
+    let mut order: Vec<usize> = (0..gaps.len()).collect();
+    order.sort_by(|&a, &b| gaps[b].total_cmp(&gaps[a]));
+    let mut rest: f64 = gaps.iter().sum();
+    let mut picked = Vec::new();
+    for i in order {
+        if rest <= keep {
+            break;
+        }
+        rest -= gaps[i];
+        picked.push(i);
+    }
+    picked
+}
+
+/// Exact (Clarabel) pricing of the slots `picked` (indices into `comm`):
+/// adds their columns that beat `best` and returns the round's gap bound
+/// with the exact values there and the cheap bounds `gaps` elsewhere
+/// (None if a picked slot's pricing failed).
+#[allow(clippy::too_many_arguments)]
+fn price_exact(
+    rd: &RoundData,
+    comm: &[usize],
+    picked: &[usize],
     columns: &mut [Vec<Column>],
-    priced: Vec<Result<Priced>>,
-    lambda: Option<(&[f64], &[f64])>,
+    best: &[f64],
+    gaps: &[f64],
+    lambda: &[f64],
     tally: &mut Tally,
-) -> (f64, bool) {
-    let mut rc_sum = 0.0;
-    let mut priced_all = true;
-    for (i, (cols, res)) in columns.iter_mut().zip(priced).enumerate() {
+) -> Option<f64> {
+    let slots: Vec<usize> = picked.iter().map(|&i| comm[i]).collect();
+    let (priced, wall) = price_all(rd, &slots, lambda);
+    tally.solver_seconds += wall;
+    let mut gap: f64 = gaps.iter().sum();
+    let mut ok = true;
+    for (&i, res) in picked.iter().zip(priced) {
         match res {
             Ok((c, it, _)) => {
                 tally.solver_iterations += it;
-                let Some((lambda, best)) = lambda else {
-                    cols.push(c);
-                    continue;
-                };
-                let rc = c.value(lambda) - best[i];
+                let rc = (c.value(lambda) - best[i]).min(0.0);
+                gap += -rc - gaps[i];
                 if rc < 0.0 {
-                    rc_sum += rc;
-                    cols.push(c);
+                    columns[i].push(c);
                 }
             }
             Err(e) => {
-                priced_all = false;
+                ok = false;
                 tally
                     .notes
                     .push(format!("{e}; slot skipped in this pricing"));
             }
         }
     }
-    (rc_sum, priced_all)
+    ok.then_some(gap.max(0.0))
 }
 
 /// The core slots' solution when the master is split (see [`solve_core`]).
@@ -529,16 +561,16 @@ fn iterate(
         tally.solver_seconds += master.seconds;
         let lambda = master.lambda.clone();
         let best = best_values(columns, &lambda);
-        let (cheap_gain, bound_gap) = price_cheap(rd, sp.all, sp.comm, columns, &best, &lambda);
+        let (cheap_gain, gaps) = price_cheap(rd, sp.all, sp.comm, columns, &best, &lambda);
+        let bound_gap: f64 = gaps.iter().sum();
         let scale = (master.transmit + offset).abs().max(1e-12);
+        let tol = opts.rel_gap * scale;
         let mut gap = Some(bound_gap / scale);
-        if bound_gap > opts.rel_gap * scale && cheap_gain > -opts.rel_gap * scale {
-            let (priced, wall) = price_all(rd, sp.comm, &lambda);
-            tally.solver_seconds += wall;
-            let (rc_sum, priced_all) = add_columns(columns, priced, Some((&lambda, &best)), tally);
-            if priced_all {
-                gap = Some((-rc_sum).min(bound_gap) / scale);
-            }
+        if bound_gap > tol && cheap_gain > -tol {
+            // Clarabel where the cheap bound leaves most of the gap.
+            let picked = slots_to_price(&gaps, 0.25 * tol);
+            gap = price_exact(rd, sp.comm, &picked, columns, &best, &gaps, &lambda, tally)
+                .map(|g| g.min(bound_gap) / scale);
         }
         observer.observe(&Event::SlotIteration {
             iteration: iterations,
@@ -685,6 +717,16 @@ mod tests {
         let path =
             std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("missions/paper-fig3.toml");
         Scenario::from_path(&path).expect("bundled scenario")
+    }
+
+    #[test]
+    fn slots_to_price_takes_the_largest_gaps_first() {
+        // Gaps (1, 5, 2, 0.5), sum 8.5, keep 1.6: take 5 (rest 3.5), then 2
+        // (rest 1.5 ≤ 1.6): slots 1 and 2; keep 10: none; keep 0: all four.
+        let gaps = [1.0, 5.0, 2.0, 0.5];
+        assert_eq!(slots_to_price(&gaps, 1.6), vec![1, 2]);
+        assert!(slots_to_price(&gaps, 10.0).is_empty());
+        assert_eq!(slots_to_price(&gaps, 0.0).len(), 4);
     }
 
     #[test]
