@@ -134,9 +134,10 @@ pub fn assign_leaders(rates: &[Option<Vec<f64>>], need: &[f64]) -> (Vec<Option<u
     let mut next = vec![0usize; k];
     let free = rates.iter().filter(|r| r.is_some()).count();
     for _ in 0..free {
-        let Some(&u) = needy.iter().min_by(|&&a, &&b| {
-            (supply[a] / need[a]).total_cmp(&(supply[b] / need[b]))
-        }) else {
+        let Some(&u) = needy
+            .iter()
+            .min_by(|&&a, &&b| (supply[a] / need[a]).total_cmp(&(supply[b] / need[b])))
+        else {
             break;
         };
         while leader[lists[u][next[u]]].is_some() {
@@ -237,7 +238,11 @@ impl<'a> Schedule<'a> {
         let need: Vec<f64> = (0..k)
             .map(|u| {
                 let credit: f64 = (0..n)
-                    .filter_map(|i| fixed[i].as_ref().map(|b| rate(sinr(&chans[i][u], b, u, None, noise))))
+                    .filter_map(|i| {
+                        fixed[i]
+                            .as_ref()
+                            .map(|b| rate(sinr(&chans[i][u], b, u, None, noise)))
+                    })
                     .sum();
                 let bits = n as f64 * sc.users[u].min_rate_bps_hz * (1.0 + RATE_MARGIN);
                 if sc.users[u].min_rate_bps_hz > 0.0 {
@@ -279,7 +284,11 @@ impl<'a> Schedule<'a> {
             .map(|i| self.leader[i].map(|l| group_of(&self.chans[i], l, &needy, grouping)))
             .collect();
         let mut beams: Vec<Vec<CVec>> = (0..self.chans.len())
-            .map(|i| self.fixed[i].clone().unwrap_or_else(|| vec![CVec::zeros(m); k]))
+            .map(|i| {
+                self.fixed[i]
+                    .clone()
+                    .unwrap_or_else(|| vec![CVec::zeros(m); k])
+            })
             .collect();
         for &u in &needy {
             self.fill_user(u, &groups, &mut beams)?;
@@ -337,11 +346,17 @@ mod tests {
     fn capped_water_fill_hand_values() {
         // c = 1, 1, cap 10, 10 bits 2: equal split, log2(1 + p) = 1 → p = 1 each.
         let p = capped_water_fill(&[1.0, 1.0], &[10.0, 10.0], 2.0).unwrap();
-        assert!((p[0] - 1.0).abs() < 1e-9 && (p[1] - 1.0).abs() < 1e-9, "{p:?}");
+        assert!(
+            (p[0] - 1.0).abs() < 1e-9 && (p[1] - 1.0).abs() < 1e-9,
+            "{p:?}"
+        );
         // c = 1, 1, cap 0.5 on the first, bits 2: p₁ = 0.5 gives log2 1.5 =
         // 0.58496, so log2(1 + p₂) = 1.41504, p₂ = 2^1.41504 − 1 = 1.66667 (= 4/1.5 − 1).
         let p = capped_water_fill(&[1.0, 1.0], &[0.5, 10.0], 2.0).unwrap();
-        assert!((p[0] - 0.5).abs() < 1e-9 && (p[1] - 5.0 / 3.0).abs() < 1e-9, "{p:?}");
+        assert!(
+            (p[0] - 0.5).abs() < 1e-9 && (p[1] - 5.0 / 3.0).abs() < 1e-9,
+            "{p:?}"
+        );
         // Caps 1, 1 give 2 bits at most: 3 bits is out of reach.
         assert!(capped_water_fill(&[1.0, 1.0], &[1.0, 1.0], 3.0).is_none());
         assert_eq!(capped_water_fill(&[1.0], &[1.0], 0.0), Some(vec![0.0]));
@@ -354,7 +369,12 @@ mod tests {
         // (ties by index) takes slot 0 (4); user 1 (0/2) takes its best
         // remaining, slot 1 (2); then supply/need is 4/2 for user 0 and 2/2
         // for user 1: user 1 takes slot 2 (supply 3).
-        let rates = vec![Some(vec![4.0, 1.0]), Some(vec![3.0, 2.0]), Some(vec![1.0, 1.0]), None];
+        let rates = vec![
+            Some(vec![4.0, 1.0]),
+            Some(vec![3.0, 2.0]),
+            Some(vec![1.0, 1.0]),
+            None,
+        ];
         let (leader, supply) = assign_leaders(&rates, &[2.0, 2.0]);
         assert_eq!(leader, vec![Some(0), Some(1), Some(1), None]);
         assert_eq!(supply, vec![4.0, 3.0]);

@@ -60,7 +60,11 @@ pub fn plan_baseline2(sc: &Scenario, observer: &dyn Observer) -> Result<Plan> {
 }
 
 /// The trajectory with the given beams as a decision.
-fn decision(traj: &Trajectory, beams: Vec<Vec<CVec>>, sensing_beams: Vec<Option<CVec>>) -> Decision {
+fn decision(
+    traj: &Trajectory,
+    beams: Vec<Vec<CVec>>,
+    sensing_beams: Vec<Option<CVec>>,
+) -> Decision {
     Decision {
         positions: traj.positions.clone(),
         velocities: traj.velocities.clone(),

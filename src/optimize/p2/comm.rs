@@ -23,8 +23,26 @@ use crate::optimize::conic::HermVar;
 use crate::optimize::p2::blocks::aux_scales;
 use crate::optimize::p2::layout::{P2Frame, SlotVars};
 use crate::optimize::p2::point::ScaPoint;
-use crate::optimize::p2::slots::Column;
 use num_complex::Complex64;
+
+/// A known solution of one communication slot's problem: its variables (the
+/// slot's range, from 0), its share of the objective and its rates (nats).
+#[derive(Debug, Clone)]
+pub struct Column {
+    /// The slot's variables (its range, from 0).
+    pub x: Vec<f64>,
+    /// Its share of the objective (objective units).
+    pub cost: f64,
+    /// Its rates r_k\[n\], nats.
+    pub r: Vec<f64>,
+}
+
+impl Column {
+    /// cost − λ·r, the column's value in the Lagrangian at prices λ.
+    pub fn value(&self, lambda: &[f64]) -> f64 {
+        self.cost - self.r.iter().zip(lambda).map(|(r, l)| r * l).sum::<f64>()
+    }
+}
 
 /// The largest μ' ≥ 0 of the linearised C2a (see
 /// [`crate::optimize::p2::blocks::c2a_block`]) at φ' = `phi`:

@@ -80,24 +80,7 @@ impl Default for SlotOptions {
     }
 }
 
-/// A known solution of one communication slot's problem: its variables (the
-/// slot's range, from 0), its share of the objective and its rates (nats).
-#[derive(Debug, Clone)]
-pub struct Column {
-    /// The slot's variables (its range, from 0).
-    pub x: Vec<f64>,
-    /// Its share of the objective (objective units).
-    pub cost: f64,
-    /// Its rates r_k\[n\], nats.
-    pub r: Vec<f64>,
-}
-
-impl Column {
-    /// cost − λ·r, the column's value in the Lagrangian at prices λ.
-    pub fn value(&self, lambda: &[f64]) -> f64 {
-        self.cost - self.r.iter().zip(lambda).map(|(r, l)| r * l).sum::<f64>()
-    }
-}
+pub use crate::optimize::p2::comm::Column;
 
 /// Where a round starts: every slot's covariances W_k\[n\] (the previous
 /// round's solution, or the initial plan's beams), and the previous prices.
