@@ -444,8 +444,9 @@ pub fn slots_to_price(gaps: &[f64], keep: f64) -> Vec<usize> {
 
 /// Exact (Clarabel) pricing of the slots `picked` (indices into `comm`):
 /// adds their columns that beat `best` and returns the round's gap bound
-/// with the exact values there and the cheap bounds `gaps` elsewhere
-/// (None if a picked slot's pricing failed).
+/// with the exact values there and the cheap bounds `gaps` elsewhere (a
+/// slot whose pricing failed keeps its cheap bound, still valid; the
+/// failure is noted).
 #[allow(clippy::too_many_arguments)]
 fn price_exact(
     rd: &RoundData,
@@ -461,7 +462,6 @@ fn price_exact(
     let (priced, wall) = price_all(rd, &slots, lambda);
     tally.solver_seconds += wall;
     let mut gap: f64 = gaps.iter().sum();
-    let mut ok = true;
     for (&i, res) in picked.iter().zip(priced) {
         match res {
             Ok((c, it, _)) => {
@@ -473,14 +473,13 @@ fn price_exact(
                 }
             }
             Err(e) => {
-                ok = false;
                 tally
                     .notes
                     .push(format!("{e}; slot skipped in this pricing"));
             }
         }
     }
-    ok.then_some(gap.max(0.0))
+    Some(gap.max(0.0))
 }
 
 /// The core slots' solution when the master is split (see [`solve_core`]).
