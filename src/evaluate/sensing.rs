@@ -55,7 +55,7 @@ fn sense_slots(
             push(
                 Constraint::Beampattern,
                 format!(
-                    "slot {} target {name}: ‖ΣW − R_d‖_F = {dev:.4e} W > {c3_bound:.4e} W",
+                    "slot {} target {name}: ‖ΣW − R_d‖_F = {dev:.6} W > {c3_bound:.6} W",
                     s.n
                 ),
             );

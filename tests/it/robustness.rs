@@ -207,9 +207,11 @@ fn absurd_values_are_bad_input_with_their_limit() {
 
 #[test]
 fn heuristic_plans_with_a_tiny_beampattern_tolerance() {
-    // With 1e-9 P2's interior point is coarser than the C3 ball and with
-    // 1e-6 it ends AlmostSolved: the scheme keeps its maximum-ratio plan
-    // (feasible by construction) and says why, instead of exit 1.
+    // With 1e-9 P2's interior point is coarser than the C3 ball: the scheme
+    // keeps its maximum-ratio plan (feasible by construction) and says why,
+    // instead of exit 1. With 1e-6 Clarabel ends AlmostSolved twice and the
+    // third settings solve it, so P2's beams are used (the report says
+    // either which beams it used or why not P2's).
     let dir = temp_dir();
     for tol in ["1e-9", "1e-6"] {
         let text = edit(
@@ -227,10 +229,18 @@ fn heuristic_plans_with_a_tiny_beampattern_tolerance() {
         assert_eq!(r.code, 0, "tolerance {tol}: {}", r.stderr);
         let plan = out.join("plan.json");
         let text = std::fs::read_to_string(&plan).unwrap();
+        let fell_back = text.contains("P2 on that trajectory gave no usable plan");
+        let from_p2 = text.contains("beamformers and sensing schedule from P2 on that trajectory");
         assert!(
-            text.contains("P2 on that trajectory gave no usable plan"),
-            "tolerance {tol}: the report says why P2's beams were not used"
+            fell_back || from_p2,
+            "tolerance {tol}: the report says whose beams the plan has"
         );
+        if tol == "1e-9" {
+            assert!(
+                fell_back,
+                "tolerance 1e-9: the report says why not P2's beams"
+            );
+        }
         let p = plan.display().to_string();
         let r = run_bin(&["evaluate", &p, &s], Duration::from_secs(60));
         assert_eq!(r.code, 0, "tolerance {tol}: {}{}", r.stdout, r.stderr);

@@ -186,6 +186,18 @@ pub fn coefficients(
     SlotCoefficients { q, tr, aux }
 }
 
+/// A scaled column's figures (see [`scaled_values`]).
+struct ScaledValues {
+    /// The column's cost, in the objective's units.
+    cost: f64,
+    /// Per user: the rate r_k.
+    r: Vec<f64>,
+    /// Per user: μ'_k.
+    mu: Vec<f64>,
+    /// Per user: φ'_k.
+    phi: Vec<f64>,
+}
+
 /// The column's cost and rates when user k's covariance is scaled by
 /// β_k: (cost, r, μ', φ'), or None if C1 or the linearised C2a fails.
 /// C2b is tight: φ' = (1 + Σ_{i≠k} β_i q_ik)/s.
@@ -194,7 +206,7 @@ fn scaled_values(
     beta: &[f64],
     fr: &P2Frame,
     slot: usize,
-) -> Option<(f64, Vec<f64>, Vec<f64>, Vec<f64>)> {
+) -> Option<ScaledValues> {
     let omega = fr.units[slot];
     let trace: f64 = co.tr.iter().zip(beta).map(|(t, b)| t * b).sum();
     if trace * omega > fr.p_max {
@@ -216,7 +228,12 @@ fn scaled_values(
         phis[kk] = phi;
         r[kk] = (t * mu).ln_1p() * (1.0 - 1e-9);
     }
-    Some((trace * omega / (fr.n as f64 * fr.obj_unit), r, mus, phis))
+    Some(ScaledValues {
+        cost: trace * omega / (fr.n as f64 * fr.obj_unit),
+        r,
+        mu: mus,
+        phi: phis,
+    })
 }
 
 /// The factors the coordinate search of [`scaled_column`] tries per user.
@@ -242,7 +259,7 @@ pub fn scaled_column(
     let k = co.tr.len();
     let value = |beta: &[f64]| {
         scaled_values(&co, beta, fr, slot)
-            .map(|(c, r, _, _)| c - r.iter().zip(lambda).map(|(r, l)| r * l).sum::<f64>())
+            .map(|v| v.cost - v.r.iter().zip(lambda).map(|(r, l)| r * l).sum::<f64>())
     };
     let mut beta = vec![1.0; k];
     let mut best = value(&beta)?;
@@ -270,7 +287,12 @@ pub fn scaled_column(
     if best >= base.value(lambda) {
         return None;
     }
-    let (cost, r, mus, phis) = scaled_values(&co, &beta, fr, slot)?;
+    let ScaledValues {
+        cost,
+        r,
+        mu: mus,
+        phi: phis,
+    } = scaled_values(&co, &beta, fr, slot)?;
     let mut x = base.x.clone();
     for (wi, b) in local_w(sv).iter().zip(&beta) {
         let len = HermVar::len(wi.m, wi.real);

@@ -306,7 +306,7 @@ fn solve_master(
 /// then they share no row with the communication slots and the master
 /// splits into this SDP, solved once per round, and a linear program over
 /// the columns. None when there is no core slot and no target.
-fn solve_core(rd: &RoundData, core: &[usize]) -> Result<Option<(Vec<SlotVars>, Vec<f64>, f64)>> {
+fn solve_core(rd: &RoundData, core: &[usize]) -> Result<CoreSolution> {
     if core.is_empty() && rd.sc.e() == 0 {
         return Ok(None);
     }
