@@ -191,14 +191,30 @@ pub fn run(cfg: ServeConfig, on_listening: impl FnOnce(SocketAddr)) -> Result<()
             .map_err(io(format!("--listen {}", cfg.listen)))?;
         let addr = listener.local_addr().map_err(io("local address".into()))?;
         on_listening(addr);
-        axum::serve(listener, router(state))
-            .with_graceful_shutdown(shutdown())
-            .await
-            .map_err(io("serving".into()))
+        // Graceful: at the signal no new connection is taken and requests
+        // in flight finish; event streams never end by themselves, so what
+        // is still open after SHUTDOWN_GRACE is dropped.
+        let signalled = Arc::new(tokio::sync::Notify::new());
+        let on_signal = signalled.clone();
+        let server = axum::serve(listener, router(state)).with_graceful_shutdown(async move {
+            shutdown().await;
+            on_signal.notify_one();
+        });
+        tokio::select! {
+            served = server => served.map_err(io("serving".into())),
+            () = async {
+                signalled.notified().await;
+                tokio::time::sleep(SHUTDOWN_GRACE).await;
+            } => Ok(()),
+        }
     })?;
     rt.shutdown_timeout(Duration::from_secs(1));
     Ok(())
 }
+
+/// How long `serve` waits at SIGINT/SIGTERM for open connections (an
+/// event stream stays open until its client leaves) before it drops them.
+const SHUTDOWN_GRACE: Duration = Duration::from_secs(3);
 
 /// Resolves at SIGINT or SIGTERM.
 async fn shutdown() {

@@ -869,3 +869,21 @@ fn tiles_open_the_csp_to_the_tile_server_alone_and_a_bad_template_is_refused() {
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("needs {z}, {x} and {y}"));
 }
+
+#[test]
+fn sigterm_stops_serve_while_an_event_stream_is_open() {
+    // A vehicle's event stream never ends by itself; graceful shutdown
+    // waits for it at most SHUTDOWN_GRACE (3 s), then drops it: exit 0
+    // well within stop()'s 10 s. The vehicle address answers nothing.
+    let dir = temp_dir();
+    let s = Service::start(dir.path(), &["--vehicle", "quiet=udpout:127.0.0.1:9"]);
+    let stream = s
+        .req(reqwest::Method::GET, "/v1/vehicles/quiet/events")
+        .send()
+        .expect("GET events");
+    assert_eq!(stream.status(), StatusCode::OK);
+    let t0 = Instant::now();
+    assert_eq!(s.stop(), Some(0), "serve did not stop with a stream open");
+    assert!(t0.elapsed() < Duration::from_secs(8), "{:?}", t0.elapsed());
+    drop(stream);
+}
