@@ -244,8 +244,8 @@ const PASSES: usize = 3;
 
 /// Cheap pricing of one communication slot at prices `lambda`: from `base`
 /// (its best column), each user's covariance scaled by the factor that
-/// lowers cost − λ·r most, user by user, [`PASSES`] times. Returns the
-/// column (every row of the round holds there, see [`scaled_values`]) if it
+/// lowers cost − λ·r most, user by user, `PASSES` times. Returns the
+/// column (every row of the round holds there, see `scaled_values`) if it
 /// is better than `base` at `lambda`.
 pub fn scaled_column(
     sv: &SlotVars,

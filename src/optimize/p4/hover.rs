@@ -5,7 +5,7 @@
 //! target, so C4 holds for every hover point within ρ of the target when
 //! Σ_slots min_{0 ≤ r ≤ ρ} SNR_slot(r) ≥ Γ_th. [`hover_radius`] finds the
 //! largest such ρ ≤ D − margin (D the hover radius of C7, the margin for
-//! the flight: [`flight_margin`]) by bisection, the minimum over r sampled;
+//! the flight: `flight_margin`) by bisection, the minimum over r sampled;
 //! the exact evaluator judges every step anyway.
 
 use crate::decision::Decision;
