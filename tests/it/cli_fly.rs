@@ -92,7 +92,10 @@ fn paper_fig3_flown_end_to_end_matches_the_plan() {
             );
             assert_eq!(planned, 1.0, "{t}");
             assert_eq!(t["radius_m"].as_f64(), Some(5.0));
-            assert!(sensed >= planned, "{flavour} {t}");
+            // The report's own tolerance (flight::TargetReport: short only
+            // when 1e-9 s below): the sensed time is a sum of sample
+            // intervals, 1.0 s can come out as 0.9999999999999964.
+            assert!(sensed + 1e-9 >= planned, "{flavour} {t}");
             // Hovering over the target with the planned beams: the planned SNR
             // within 0.1 dB.
             let (fl, pl) = (
