@@ -197,14 +197,9 @@ pub fn gap_to_bound(average_power_w: f64, lower_bound_w: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use std::path::Path;
 
     fn fig3() -> Scenario {
-        Scenario::from_path(Path::new(concat!(
-            env!("CARGO_MANIFEST_DIR"),
-            "/missions/paper-fig3.toml"
-        )))
-        .expect("paper-fig3 parses")
+        crate::scenario::bundled("paper-fig3")
     }
 
     #[test]

@@ -124,14 +124,9 @@ fn path_out_of_reach(sc: &Scenario, flying: usize, v_max: f64, eps: f64) -> Opti
 #[cfg(test)]
 mod tests {
     use super::*;
-    use std::path::Path;
 
     fn fig3() -> Scenario {
-        Scenario::from_path(Path::new(concat!(
-            env!("CARGO_MANIFEST_DIR"),
-            "/missions/paper-fig3.toml"
-        )))
-        .expect("paper-fig3 parses")
+        crate::scenario::bundled("paper-fig3")
     }
 
     fn many_targets(sc: &Scenario, e: usize) -> Scenario {

@@ -164,11 +164,7 @@ mod tests {
     }
 
     fn fig3() -> Scenario {
-        Scenario::from_path(std::path::Path::new(concat!(
-            env!("CARGO_MANIFEST_DIR"),
-            "/missions/paper-fig3.toml"
-        )))
-        .expect("paper-fig3 parses")
+        crate::scenario::bundled("paper-fig3")
     }
 
     #[test]

@@ -54,14 +54,9 @@ pub(crate) fn unreachable_targets(
 mod tests {
     use super::*;
     use crate::bound::relax::relaxed;
-    use std::path::Path;
 
     fn fig3() -> Scenario {
-        Scenario::from_path(Path::new(concat!(
-            env!("CARGO_MANIFEST_DIR"),
-            "/missions/paper-fig3.toml"
-        )))
-        .expect("paper-fig3 parses")
+        crate::scenario::bundled("paper-fig3")
     }
 
     #[test]

@@ -251,11 +251,7 @@ fn brute_force_start_inside_hover_disc_not_at_rest() {
 }
 
 fn fig3() -> Scenario {
-    Scenario::from_path(Path::new(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/missions/paper-fig3.toml"
-    )))
-    .expect("paper-fig3 parses")
+    crate::scenario::bundled("paper-fig3")
 }
 
 #[test]

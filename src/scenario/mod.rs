@@ -389,13 +389,21 @@ impl Scenario {
     }
 }
 
+/// The bundled scenario `missions/NAME.toml`, for the unit tests.
+#[cfg(test)]
+pub(crate) fn bundled(name: &str) -> Scenario {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("missions")
+        .join(format!("{name}.toml"));
+    Scenario::from_path(&path).unwrap_or_else(|e| panic!("missions/{name}.toml: {e}"))
+}
+
 #[cfg(test)]
 mod variant_tests {
     use super::*;
 
     fn fig3() -> Scenario {
-        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("missions/paper-fig3.toml");
-        Scenario::from_path(&path).expect("paper-fig3 is valid")
+        crate::scenario::bundled("paper-fig3")
     }
 
     #[test]

@@ -101,9 +101,7 @@ mod tests {
     use super::*;
 
     fn fig3() -> Scenario {
-        let path =
-            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("missions/paper-fig3.toml");
-        Scenario::from_path(&path).expect("bundled scenario")
+        crate::scenario::bundled("paper-fig3")
     }
 
     #[test]

@@ -215,9 +215,7 @@ mod tests {
     use crate::optimize::heuristic::{heuristic_decision, Via};
 
     fn fig3() -> Scenario {
-        let path =
-            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("missions/paper-fig3.toml");
-        Scenario::from_path(&path).expect("bundled scenario")
+        crate::scenario::bundled("paper-fig3")
     }
 
     #[test]
