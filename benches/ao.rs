@@ -25,8 +25,14 @@ use isac_planner::scheme::Scheme;
 /// its solve takes minutes (tests/it/pinned.rs pins the other scenarios).
 /// Measured before the redesign of issue 14 (main at 48d1099).
 /// paper-fig3 re-measured after issue 15's trajectory quality (P4's
-/// lengthening step and movable hover slots); scale-n300 not yet.
-const PINNED_W: &[(&str, f64)] = &[("paper-fig3", 129.637_719_523), ("scale-n300", 127.448_9)];
+/// lengthening step and movable hover slots); scale-n300 and scale-n600
+/// after issue 15's P2 tolerance, rate-only pricing and P4 row pruning
+/// (measured with this bench).
+const PINNED_W: &[(&str, f64)] = &[
+    ("paper-fig3", 129.637_719_523),
+    ("scale-n300", 127.449_2),
+    ("scale-n600", 127.432_0),
+];
 
 /// Whether `objective_w` is the pinned value of `name` (or none is pinned).
 fn as_pinned(name: &str, objective_w: f64) -> bool {

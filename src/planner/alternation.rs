@@ -13,7 +13,8 @@ use crate::optimize::p2::{solve_p2, P2Options};
 use crate::optimize::p4::{solve_p4, P4Options, P4Result, StepOutcome};
 use crate::plan::{Iteration, SolveReport};
 use crate::planner::common::{
-    add_solver_seconds, finish_checked, p2_report, p2_solver_seconds, unless_cancelled,
+    add_solver_seconds, finish_checked, p2_report, p2_solver_seconds, planning_p2_options,
+    unless_cancelled,
 };
 use crate::scenario::Scenario;
 use crate::scheme::Scheme;
@@ -153,9 +154,10 @@ impl<'a> Run<'a> {
     /// becomes the best plan if it is feasible and not worse.
     fn p2_round(&mut self, d: &Decision, round: usize) -> Result<()> {
         let sc = self.sc;
+        let base = planning_p2_options(sc);
         let p2_opts = P2Options {
-            min_gain_w: 1e-6 * self.best_obj,
-            ..P2Options::default()
+            min_gain_w: base.rel_tol * self.best_obj,
+            ..base
         };
         let r = solve_p2(sc, d, &p2_opts, self.observer)?;
         add_solver_seconds(&mut self.report, p2_solver_seconds(&r));
@@ -217,7 +219,7 @@ impl<'a> Run<'a> {
             rate_scale: 1.0 + RATE_ROOM,
             // Only P4's starting point: one SCA round is enough.
             max_rounds: 1,
-            ..P2Options::default()
+            ..planning_p2_options(sc)
         };
         let r = match solve_p2(sc, &self.best, &opts, self.observer) {
             Ok(r) => r,

@@ -9,7 +9,7 @@ use crate::error::{Error, Result};
 use crate::evaluate::Evaluation;
 use crate::model::CVec;
 use crate::observe::Observer;
-use crate::optimize::p2::P2Result;
+use crate::optimize::p2::{ExactPricing, P2Options, P2Result};
 use crate::plan::{Plan, SolveReport};
 use crate::scenario::Scenario;
 
@@ -115,4 +115,50 @@ pub fn decision_of_plan(sc: &Scenario, plan: &Plan) -> Result<Decision> {
             .map(|s| s.sensing_beamformer.as_deref().map(vec))
             .collect(),
     })
+}
+
+/// P2 inside the alternation is solved to this share of the alternation's
+/// own tolerance (`solver.tolerance`, relative to the whole objective): the
+/// alternation stops when a round gains less than that tolerance, so a P2
+/// solved a thousand times finer cannot change where it stops. (1e-6 at
+/// the default tolerance, as before; the slot decomposition reaches it
+/// without exact pricing, see [`ExactPricing::ForRatesOnly`].)
+pub const P2_TOLERANCE_SHARE: f64 = 1e-3;
+
+/// The relative tolerance of P2's SCA loop (and of the slot
+/// decomposition's gap) inside the alternation: [`P2_TOLERANCE_SHARE`] of
+/// `solver.tolerance`, between 1e-7 and 1e-5.
+pub fn p2_rel_tol(sc: &Scenario) -> f64 {
+    (P2_TOLERANCE_SHARE * sc.solver.tolerance).clamp(1e-7, 1e-5)
+}
+
+/// P2's options wherever a planner solves it (the alternation, the
+/// heuristic's beams): the SCA loop and the slot decomposition to
+/// [`p2_rel_tol`], Clarabel pricing only for the rates
+/// ([`ExactPricing::ForRatesOnly`]): the plan's own lower bound is
+/// computed apart, and P2 is one step of a local method.
+pub fn planning_p2_options(sc: &Scenario) -> P2Options {
+    P2Options {
+        rel_tol: p2_rel_tol(sc),
+        exact_pricing: ExactPricing::ForRatesOnly,
+        ..P2Options::default()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn p2_tolerance_is_a_thousandth_of_the_alternations() {
+        // solver.tolerance 1e-3 (the default): P2 to 1e-6; 1e-1 would give
+        // 1e-4, clamped to 1e-5; 1e-6 would give 1e-9, clamped to 1e-7.
+        let mut sc = crate::scenario::bundled("paper-fig3");
+        sc.solver.tolerance = 1e-3;
+        assert!((p2_rel_tol(&sc) - 1e-6).abs() < 1e-18);
+        sc.solver.tolerance = 1e-1;
+        assert_eq!(p2_rel_tol(&sc), 1e-5);
+        sc.solver.tolerance = 1e-6;
+        assert_eq!(p2_rel_tol(&sc), 1e-7);
+    }
 }

@@ -12,9 +12,9 @@ use crate::decision::finish_plan;
 use crate::error::{Error, Result};
 use crate::observe::{Event, Observer};
 use crate::optimize::heuristic::{heuristic_decision, Via};
-use crate::optimize::p2::{solve_p2, P2Options};
+use crate::optimize::p2::solve_p2;
 use crate::plan::{Iteration, Plan, SolveReport};
-use crate::planner::common::{finish_checked, p2_report, unless_cancelled};
+use crate::planner::common::{finish_checked, p2_report, planning_p2_options, unless_cancelled};
 use crate::scenario::Scenario;
 use crate::scheme::Scheme;
 
@@ -82,7 +82,7 @@ fn p2_plan(
     d: &crate::decision::Decision,
     observer: &dyn Observer,
 ) -> Result<std::result::Result<(Plan, SolveReport), String>> {
-    let p2 = match solve_p2(sc, d, &P2Options::default(), observer) {
+    let p2 = match solve_p2(sc, d, &planning_p2_options(sc), observer) {
         Ok(p2) => p2,
         Err(e) => {
             return match unless_cancelled(observer, e)? {

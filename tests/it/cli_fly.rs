@@ -165,7 +165,9 @@ fn paper_fig3_flown_end_to_end_matches_the_plan() {
             })
             .map(|w| w[1][0] - w[0][0])
             .sum::<f64>();
-        assert!(over_t1 >= 1.0, "{over_t1}");
+        // (A sum of sample intervals: 1e-9 s of float rounding allowed, as
+        // for the report's sensed time above; a run read 0.9999999999999929.)
+        assert!(over_t1 >= 1.0 - 1e-9, "{over_t1}");
         let last = rows.last().unwrap();
         assert!(
             (last[4] - 450.0).hypot(last[5] - 250.0) < 1.0,

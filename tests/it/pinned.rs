@@ -6,8 +6,9 @@
 //! commit, saying why) fails here.
 //!
 //! `scale-n300` and `scale-n600` are not pinned here: their proposed solves
-//! take minutes on this 2-core machine, which would double the test run; the
-//! `ao` bench pins them (`cargo bench --bench ao`). [`every_bundled_scenario_is_pinned`]
+//! take 5 s and 27 s in release (more in the tests' build), `best` on
+//! scale-n600 about 3 min, which would double the test run; the `ao` bench
+//! pins their proposed plans (`cargo bench --bench ao`). [`every_bundled_scenario_is_pinned`]
 //! fails when a scenario is added to `missions/` without a row here.
 //!
 //! One `#[test]` per scenario and scheme (`pinned::paper_fig3::proposed`),

@@ -177,7 +177,37 @@ pub fn push_slot(
     fr: &P2Frame,
     slot: usize,
 ) -> SlotVars {
-    let (k, m, n) = (sc.k(), sc.m(), fr.n);
+    push_slot_for(p, sc, geo, point, fr, slot, SlotUsers::Each)
+}
+
+/// Whose covariances a slot of P2 carries.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SlotUsers {
+    /// One W_k per user, as P2 states it.
+    Each,
+    /// One W standing for Σ_k W_k: exact where the slot carries no rate
+    /// rows, since then W_k enters only through Σ_k W_k (the objective, C1,
+    /// C3, C4) and through C12–C15, which hold for the sums at binary α
+    /// (W̃ = αW; W ⪯ P_max I follows from C1). Only for such slots.
+    Aggregate,
+}
+
+/// [`push_slot`] with the slot's covariances per user or aggregated
+/// ([`SlotUsers`]; an aggregated slot gets no rate rows).
+pub fn push_slot_for(
+    p: &mut ConicProblem,
+    sc: &Scenario,
+    geo: &Geometry,
+    point: &ScaPoint,
+    fr: &P2Frame,
+    slot: usize,
+    users: SlotUsers,
+) -> SlotVars {
+    let (m, n) = (sc.m(), fr.n);
+    let k = match users {
+        SlotUsers::Each => sc.k(),
+        SlotUsers::Aggregate => 1,
+    };
     let start = p.n_vars;
     // W[n] = ω_n W'[n]: the solver's variables are in units of ω_n.
     let omega = fr.units[slot];
@@ -229,7 +259,8 @@ pub fn push_slot(
     // conservative — the evaluator counts it, so rates only come out higher.
     // `sensing_rates` keeps them (solve_p2 does so when the rates cannot
     // be met without the sensing slots').
-    let rate_rows = fr.sensing_rates || geo.candidates[slot].is_empty();
+    let rate_rows =
+        users == SlotUsers::Each && (fr.sensing_rates || geo.candidates[slot].is_empty());
     for kk in (0..k).filter(|_| rate_rows) {
         let mu = p.add_vars(1);
         let phi = p.add_vars(1);

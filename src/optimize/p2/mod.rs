@@ -29,7 +29,7 @@ pub mod solution;
 
 pub use forms::solve_p2;
 pub use geometry::{geometry, Geometry};
-pub use options::{P2Method, P2Options, SLOTS_ABOVE};
+pub use options::{ExactPricing, P2Method, P2Options, SLOTS_ABOVE};
 pub use result::{P2Result, P2Round};
 
 #[cfg(test)]

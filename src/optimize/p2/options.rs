@@ -22,6 +22,9 @@ pub struct P2Options {
     pub min_gain_w: f64,
     /// How each SCA round is solved (see [`P2Method`]).
     pub method: P2Method,
+    /// When the slot decomposition prices with Clarabel (see
+    /// [`ExactPricing`]).
+    pub exact_pricing: ExactPricing,
     /// Clarabel's settings for every conic solve.
     pub settings: SolveSettings,
 }
@@ -54,6 +57,24 @@ impl P2Method {
     }
 }
 
+/// When the decomposition prices the communication slots with Clarabel
+/// (one small SDP per slot: scale-n600 ~7.5 s a pass on two cores, against
+/// ~50 ms for a cheap pass).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub enum ExactPricing {
+    /// Whenever the cheap columns stop gaining and the cheap bound still
+    /// leaves more than the tolerance: the round ends with a proven gap.
+    #[default]
+    UntilProven,
+    /// Only while the master still leans on the rate slack (the cheap
+    /// columns cannot meet the rates yet); otherwise the round ends as
+    /// soon as the cheap columns stop gaining (by less than the
+    /// tolerance), with the cheap bound's gap (valid, looser). For P2
+    /// inside the alternation, where the round is one step of a local SCA
+    /// and the plan's own lower bound is computed apart.
+    ForRatesOnly,
+}
+
 impl Default for P2Options {
     fn default() -> Self {
         P2Options {
@@ -63,6 +84,7 @@ impl Default for P2Options {
             min_gain_w: 0.0,
             rate_scale: 1.0,
             method: P2Method::Auto,
+            exact_pricing: ExactPricing::default(),
             settings: SolveSettings::default(),
         }
     }

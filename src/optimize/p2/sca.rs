@@ -161,6 +161,7 @@ fn solve_round(
         let slot_opts = SlotOptions {
             constant_w: inst.propulsion_w,
             rel_gap: inst.opts.rel_tol,
+            exact_pricing: inst.opts.exact_pricing,
             ..SlotOptions::default()
         };
         let r = solve_round_by_slots(&rd, &slot_opts, &st.slot_start, observer)?;

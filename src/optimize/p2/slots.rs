@@ -51,8 +51,10 @@ use crate::optimize::p2::blocks::{aux_scales, c2c_sum_block};
 use crate::optimize::p2::comm::{pricing_lower_bound, scaled_column};
 use crate::optimize::p2::geometry::Geometry;
 use crate::optimize::p2::layout::{
-    c2c_target, push_sensing_rows, push_slot, Layout, P2Frame, RoundData, SlotVars,
+    c2c_target, push_sensing_rows, push_slot, push_slot_for, Layout, P2Frame, RoundData, SlotUsers,
+    SlotVars,
 };
+use crate::optimize::p2::options::ExactPricing;
 use crate::optimize::p2::point::ScaPoint;
 
 /// Options of the slot decomposition.
@@ -68,6 +70,8 @@ pub struct SlotOptions {
     /// of the fixed trajectory), W; 0 measures the gap against the transmit
     /// part alone.
     pub constant_w: f64,
+    /// When Clarabel prices the slots (see [`ExactPricing`]).
+    pub exact_pricing: ExactPricing,
 }
 
 impl Default for SlotOptions {
@@ -76,6 +80,7 @@ impl Default for SlotOptions {
             max_iterations: 100,
             rel_gap: 1e-7,
             constant_w: 0.0,
+            exact_pricing: ExactPricing::default(),
         }
     }
 }
@@ -306,24 +311,58 @@ fn solve_master(
 /// then they share no row with the communication slots and the master
 /// splits into this SDP, solved once per round, and a linear program over
 /// the columns. None when there is no core slot and no target.
+///
+/// Without rate rows the users' covariances enter only through their sum,
+/// so the SDP is built with one aggregated W per slot
+/// ([`SlotUsers::Aggregate`]: K times fewer PSD cones; scale-n600, K = 8:
+/// ~16 s a round before) and its solution is written in the per-user
+/// layout with W_1 = W, W̃_1 = W̃ and the other users' covariances zero.
 fn solve_core(rd: &RoundData, core: &[usize]) -> Result<CoreSolution> {
     if core.is_empty() && rd.sc.e() == 0 {
         return Ok(None);
     }
     let (sc, fr) = (rd.sc, rd.frame);
     let mut p = ConicProblem::new();
-    let vars: Vec<SlotVars> = core
+    let agg: Vec<SlotVars> = core
         .iter()
-        .map(|&slot| push_slot(&mut p, sc, rd.geo, rd.point, fr, slot))
+        .map(|&slot| push_slot_for(&mut p, sc, rd.geo, rd.point, fr, slot, SlotUsers::Aggregate))
         .collect();
-    push_sensing_rows(&mut p, sc, &vars.iter().collect::<Vec<_>>());
+    push_sensing_rows(&mut p, sc, &agg.iter().collect::<Vec<_>>());
     let sol = p.solve("P2 sensing slots", rd.settings)?;
     let transmit = core
         .iter()
-        .zip(&vars)
+        .zip(&agg)
         .map(|(&slot, sv)| slot_cost(sv, fr, slot, &sol.x))
         .sum();
-    Ok(Some((vars, sol.x, transmit)))
+    let mut full = ConicProblem::new();
+    let vars: Vec<SlotVars> = core
+        .iter()
+        .map(|&slot| push_slot(&mut full, sc, rd.geo, rd.point, fr, slot))
+        .collect();
+    let mut x = vec![0.0; full.n_vars];
+    for (a, v) in agg.iter().zip(&vars) {
+        expand_aggregate(a, &sol.x, v, &mut x);
+    }
+    Ok(Some((vars, x, transmit)))
+}
+
+/// Writes an aggregated slot's solution (`agg`'s variables in `from`) into
+/// the per-user layout `full` in `to`: user 1's W and W̃ carry the
+/// aggregate, α as solved, every other variable stays as it is in `to`.
+pub fn expand_aggregate(agg: &SlotVars, from: &[f64], full: &SlotVars, to: &mut [f64]) {
+    let copy = |a: &HermVar, f: &HermVar, to: &mut [f64]| {
+        let len = HermVar::len(a.m, a.real);
+        to[f.start..f.start + len].copy_from_slice(&from[a.start..a.start + len]);
+    };
+    if let (Some(a), Some(f)) = (agg.w.first(), full.w.first()) {
+        copy(a, f, to);
+    }
+    for ((_, aa, awt), (_, fa, fwt)) in agg.cand.iter().zip(&full.cand) {
+        to[*fa] = from[*aa];
+        if let (Some(a), Some(f)) = (awt.first(), fwt.first()) {
+            copy(a, f, to);
+        }
+    }
 }
 
 /// Per communication slot, the weights θ_{n,j} ≥ 0 with Σ_j θ_{n,j} = 1 of
@@ -517,6 +556,25 @@ struct Split<'a> {
 
 /// The master/pricing iterations of one round until the bounds meet (or
 /// the limit): the last master, the iterations run and the last gap.
+/// The rate slack a master may leave per user, nats over the mission:
+/// [`SLACK_SHARE`] of its C2c row's right-hand side, a hundredth of the
+/// row's safety margin (the columns' rates carry a 1e-9 relative haircut,
+/// so a master on the previous round's solution leans on ~1e-9 of the
+/// row; counting that as a shortfall sent every round to exact pricing).
+fn slack_tolerances(rd: &RoundData) -> Vec<f64> {
+    (0..rd.sc.k())
+        .map(|kk| {
+            SLACK_SHARE
+                * rd.frame.n as f64
+                * c2c_target(rd.sc, kk, rd.rate_scale)
+                * std::f64::consts::LN_2
+        })
+        .collect()
+}
+
+/// See [`slack_tolerances`]: 1e-7, against C2c's margin of 1e-5.
+pub const SLACK_SHARE: f64 = 1e-7;
+
 /// Each iteration prices cheaply ([`price_cheap`]) and stops if the
 /// cheap bound already closes the gap; Clarabel prices the slots only
 /// when the cheap columns gain less than the tolerance.
@@ -535,6 +593,8 @@ fn iterate(
     let offset = opts.constant_w / rd.frame.obj_unit;
     let mut escalations = 0;
     let mut iterations = 0;
+    let slack_tol = slack_tolerances(rd);
+    let mut prev_slack_sum = f64::INFINITY;
     loop {
         checkpoint(observer)?;
         iterations += 1;
@@ -548,7 +608,28 @@ fn iterate(
         let scale = (master.transmit + offset).abs().max(1e-12);
         let tol = opts.rel_gap * scale;
         let mut gap = Some(bound_gap / scale);
-        if bound_gap > tol && cheap_gain > -tol {
+        let slack_used = master.slack.iter().zip(&slack_tol).any(|(s, t)| s > t);
+        let slack_sum: f64 = master.slack.iter().sum();
+        // The cheap columns have stopped gaining: by less than the
+        // tolerance per iteration before an exact pricing, by less than a
+        // hundredth of it where they are all there is (a cheap pass costs
+        // ~1/100 of an exact one).
+        let stall = match opts.exact_pricing {
+            ExactPricing::UntilProven => tol,
+            ExactPricing::ForRatesOnly => 1e-2 * tol,
+        };
+        let stalled = bound_gap > tol && cheap_gain > -stall;
+        let exact = match opts.exact_pricing {
+            ExactPricing::UntilProven => stalled,
+            // While the rates are short: as soon as the cheap columns stop
+            // closing the shortfall (it did not halve), before the rising
+            // penalty drives the prices (and the columns) to extremes.
+            ExactPricing::ForRatesOnly => {
+                slack_used && (stalled || slack_sum > 0.5 * prev_slack_sum)
+            }
+        };
+        prev_slack_sum = slack_sum;
+        if exact {
             // Clarabel where the cheap bound leaves most of the gap.
             let picked = slots_to_price(&gaps, 0.25 * tol);
             gap = price_exact(rd, sp.comm, &picked, columns, &best, &gaps, &lambda, tally)
@@ -559,8 +640,7 @@ fn iterate(
             relative_gap: gap,
             rate_slack_nats: master.slack.iter().sum::<f64>(),
         });
-        let converged = gap.is_some_and(|g| g <= opts.rel_gap);
-        let slack_used = master.slack.iter().any(|s| *s > 1e-9);
+        let converged = gap.is_some_and(|g| g <= opts.rel_gap) || (stalled && !exact);
         if slack_used {
             // The columns cannot meet the rates at this price yet: raise it,
             // so the next pricing offers more rate (the prices fall back to
@@ -720,18 +800,15 @@ mod tests {
         assert!((c.value(&[0.5, 0.25]) - 0.75).abs() < 1e-15);
     }
 
-    #[test]
-    fn decomposed_round_matches_the_joint_sdp_on_paper_fig3() {
-        // The same convex round solved both ways: the decomposition's
-        // objective (mean transmit power) equals the joint SDP's within the
-        // decomposition's gap, and its solution meets the joint rows.
+    /// Runs `f` on paper-fig3's first P2 round around the heuristic plan
+    /// (its data and the warm start of its beams).
+    fn with_fig3_round<R>(f: impl FnOnce(&RoundData, &SlotWarmStart) -> R) -> R {
         let sc = fig3();
         let d = heuristic_decision(&sc, Via::Targets).expect("heuristic");
         let geo = geometry(&sc, &d.positions, &d.velocities);
         let point = sca_point_from_beams(&sc, &geo, &d.beams, &d.sensing);
-        let v = P2Variant::default();
         let settings = SolveSettings::default();
-        let frame = p2_frame(&sc, &geo, None, v);
+        let frame = p2_frame(&sc, &geo, None, P2Variant::default());
         let rd = RoundData {
             sc: &sc,
             geo: &geo,
@@ -740,53 +817,99 @@ mod tests {
             rate_scale: 1.0,
             settings: &settings,
         };
-        let (prob, lay) = build_round(&rd);
-        let joint = prob.solve("joint", &settings).expect("joint P2 round");
-        let split = solve_round_by_slots(
-            &rd,
-            &SlotOptions::default(),
-            &SlotWarmStart {
-                covariances: d
-                    .beams
-                    .iter()
-                    .map(|bs| bs.iter().map(|w| w * w.adjoint()).collect())
-                    .collect(),
-                lambda: None,
-            },
-            &Silent,
-        )
-        .expect("decomposed P2 round");
-        let (a, b) = (
-            transmit_power(&lay, &joint.x),
-            transmit_power(&split.lay, &split.x),
-        );
-        assert!(
-            split.rel_gap.is_some_and(|g| g <= 1e-7),
-            "{:?}",
-            split.rel_gap
-        );
-        assert!((a - b).abs() <= 1e-5 * a, "joint {a} W vs decomposed {b} W");
-        assert_eq!(split.lay.slots, lay.slots);
-        // The decomposed solution meets the joint problem's linear rows
-        // (C1, C2b, C2c's averages, C4, C5/C6) and has its objective.
-        let (obj, worst) = prob.check_linear_rows(&split.x);
-        assert!(worst <= 1e-6, "worst linear-row violation {worst}");
-        assert!(
-            (obj - joint.objective).abs() <= 1e-5 * joint.objective.abs(),
-            "{obj} vs {}",
-            joint.objective
-        );
-        // Every user's average rate row holds for the decomposed solution.
-        for kk in 0..sc.k() {
-            let total: f64 = split
-                .lay
-                .r
+        let start = SlotWarmStart {
+            covariances: d
+                .beams
                 .iter()
-                .filter_map(|r| r.get(kk))
-                .map(|&i| split.x[i])
-                .sum();
-            let need = sc.n_slots() as f64 * c2c_target(&sc, kk, 1.0) * std::f64::consts::LN_2;
-            assert!(total >= need * (1.0 - 1e-7), "user {kk}: {total} < {need}");
-        }
+                .map(|bs| bs.iter().map(|w| w * w.adjoint()).collect())
+                .collect(),
+            lambda: None,
+        };
+        f(&rd, &start)
+    }
+
+    #[test]
+    fn slack_tolerance_is_a_ten_millionth_of_the_rate_row() {
+        // paper-fig3: N = 55, R_min = 1 bps/Hz for both users: the row's
+        // right-hand side is 55·(1·(1 + 1e-5) + 1e-7)·ln 2 = 38.1233 nats,
+        // its 1e-7 is 3.81233e-6 nats.
+        with_fig3_round(|rd, _| {
+            let t = slack_tolerances(rd);
+            let want = 1e-7 * 55.0 * (1.0 + 1e-5 + 1e-7) * std::f64::consts::LN_2;
+            assert_eq!(t.len(), 2);
+            assert!(t.iter().all(|v| (v - want).abs() < 1e-15), "{t:?}");
+            assert!((want - 3.81233e-6).abs() < 1e-10);
+        });
+    }
+
+    #[test]
+    fn rates_only_pricing_meets_the_rows_near_the_certified_optimum() {
+        // The same round without exact pricing once the rates are met: the
+        // rows hold and the transmit power is within 1 % of the certified
+        // round's (P2's transmit part is ~1e-4 of the objective here).
+        with_fig3_round(|rd, start| {
+            let exact = solve_round_by_slots(rd, &SlotOptions::default(), start, &Silent)
+                .expect("certified round");
+            let opts = SlotOptions {
+                exact_pricing: ExactPricing::ForRatesOnly,
+                ..SlotOptions::default()
+            };
+            let cheap = solve_round_by_slots(rd, &opts, start, &Silent).expect("cheap round");
+            let (a, b) = (
+                transmit_power(&exact.lay, &exact.x),
+                transmit_power(&cheap.lay, &cheap.x),
+            );
+            assert!(b >= a * (1.0 - 1e-6) && b <= 1.01 * a, "{a} W vs {b} W");
+            let (prob, _) = build_round(rd);
+            let (_, worst) = prob.check_linear_rows(&cheap.x);
+            assert!(worst <= 1e-6, "worst linear-row violation {worst}");
+        });
+    }
+
+    #[test]
+    fn decomposed_round_matches_the_joint_sdp_on_paper_fig3() {
+        // The same convex round solved both ways: the decomposition's
+        // objective (mean transmit power) equals the joint SDP's within the
+        // decomposition's gap, and its solution meets the joint rows.
+        with_fig3_round(|rd, start| {
+            let sc = rd.sc;
+            let settings = SolveSettings::default();
+            let (prob, lay) = build_round(rd);
+            let joint = prob.solve("joint", &settings).expect("joint P2 round");
+            let split = solve_round_by_slots(rd, &SlotOptions::default(), start, &Silent)
+                .expect("decomposed P2 round");
+            let (a, b) = (
+                transmit_power(&lay, &joint.x),
+                transmit_power(&split.lay, &split.x),
+            );
+            assert!(
+                split.rel_gap.is_some_and(|g| g <= 1e-7),
+                "{:?}",
+                split.rel_gap
+            );
+            assert!((a - b).abs() <= 1e-5 * a, "joint {a} W vs decomposed {b} W");
+            assert_eq!(split.lay.slots, lay.slots);
+            // The decomposed solution meets the joint problem's linear rows
+            // (C1, C2b, C2c's averages, C4, C5/C6) and has its objective.
+            let (obj, worst) = prob.check_linear_rows(&split.x);
+            assert!(worst <= 1e-6, "worst linear-row violation {worst}");
+            assert!(
+                (obj - joint.objective).abs() <= 1e-5 * joint.objective.abs(),
+                "{obj} vs {}",
+                joint.objective
+            );
+            // Every user's average rate row holds for the decomposed solution.
+            for kk in 0..sc.k() {
+                let total: f64 = split
+                    .lay
+                    .r
+                    .iter()
+                    .filter_map(|r| r.get(kk))
+                    .map(|&i| split.x[i])
+                    .sum();
+                let need = sc.n_slots() as f64 * c2c_target(sc, kk, 1.0) * std::f64::consts::LN_2;
+                assert!(total >= need * (1.0 - 1e-7), "user {kk}: {total} < {need}");
+            }
+        });
     }
 }

@@ -228,9 +228,25 @@ fn push_propulsion(
     }
 }
 
+/// A moving slot whose rate for a user is below this share of the user's
+/// R_min (bps/Hz, at the slot's current position) gets no rate rows for
+/// that user and counts as zero rate there (see [`push_rates`]).
+pub const NEGLIGIBLE_RATE_SHARE: f64 = 1e-3;
+
+/// Whether user k's rate `rate_bps_hz` in one slot is negligible for P4
+/// (below [`NEGLIGIBLE_RATE_SHARE`] of its R_min).
+pub fn negligible_rate(rate_bps_hz: f64, min_rate_bps_hz: f64) -> bool {
+    rate_bps_hz < NEGLIGIBLE_RATE_SHARE * min_rate_bps_hz
+}
+
 /// Rates (C18, C2a-hat, C2b-hat, C2c): the paper's rows in every slot whose
 /// waypoint moves; the exact rate, a constant, where it is fixed (the start
-/// q[0], hover slots, a fixed path's corners).
+/// q[0], hover slots, a fixed path's corners). A moving slot where the
+/// user's rate is [`negligible_rate`] (a slot that does not serve it, as
+/// under a scheduled initial point: scale-n600 serves one or two of its
+/// eight users per slot) counts as zero there, without rows: conservative
+/// (a rate is never negative), at most a thousandth of the user's total,
+/// and several times fewer exponential cones for P4 to solve.
 fn push_rates(p: &mut ConicProblem, sc: &Scenario, d: &Decision, vars: &P4Vars) {
     let n = d.positions.len();
     for (k, u) in sc.users.iter().enumerate() {
@@ -241,6 +257,9 @@ fn push_rates(p: &mut ConicProblem, sc: &Scenario, d: &Decision, vars: &P4Vars) 
             let q = d.positions[i];
             if vars.fixed[i] {
                 fixed += slot_rate(sc, q, &d.beams[i], sb, k) * std::f64::consts::LN_2;
+                continue;
+            }
+            if negligible_rate(slot_rate(sc, q, &d.beams[i], sb, k), u.min_rate_bps_hz) {
                 continue;
             }
             let rows = RateRows::at(sc, q, &d.beams[i], sb, k);
@@ -300,4 +319,56 @@ pub fn decision_of(sc: &Scenario, d: &Decision, vars: &P4Vars, x: &[f64]) -> Dec
         }
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn negligible_rate_is_a_thousandth_of_r_min() {
+        // R_min = 1.5 bps/Hz: the threshold is 1.5e-3; 1.4e-3 is negligible,
+        // 1.6e-3 and a served slot's 2.0 are not; 0 always is.
+        assert!(negligible_rate(1.4e-3, 1.5));
+        assert!(!negligible_rate(1.6e-3, 1.5));
+        assert!(!negligible_rate(2.0, 1.5));
+        assert!(negligible_rate(0.0, 1.5));
+    }
+
+    #[test]
+    fn unserved_users_get_no_rate_rows() {
+        // paper-fig3's heuristic plan serves both users in (nearly) every
+        // moving slot; with user 2's beams zeroed its rate is 0 (< 1e-3
+        // R_min) everywhere: no rows for it, four variables (s', μ', β', r)
+        // fewer per moving slot that served it.
+        let sc = crate::scenario::bundled("paper-fig3");
+        let d = crate::optimize::heuristic::heuristic_decision(
+            &sc,
+            crate::optimize::heuristic::Via::Targets,
+        )
+        .expect("heuristic");
+        let (full, vars) = build_p4(&sc, &d, 20.0, None);
+        // The moving slots where user 2 is served (rate ≥ 1e-3 R_min).
+        let served = (0..d.positions.len())
+            .filter(|&i| !vars.fixed[i])
+            .filter(|&i| {
+                let r = slot_rate(
+                    &sc,
+                    d.positions[i],
+                    &d.beams[i],
+                    d.sensing_beams[i].as_ref(),
+                    1,
+                );
+                !negligible_rate(r, sc.users[1].min_rate_bps_hz)
+            })
+            .count();
+        let moving = vars.fixed.iter().filter(|f| !**f).count();
+        assert!(served + 2 >= moving && served > 40, "{served} of {moving}");
+        let mut cut = d.clone();
+        for b in &mut cut.beams {
+            b[1].fill(num_complex::Complex64::new(0.0, 0.0));
+        }
+        let (fewer, _) = build_p4(&sc, &cut, 20.0, None);
+        assert_eq!(full.n_vars - fewer.n_vars, 4 * served);
+    }
 }
