@@ -21,6 +21,7 @@ use crate::model::power::min_power_speed;
 use crate::model::sensing::snr_scale;
 use crate::model::CVec;
 use crate::optimize::geometry::{direction, point, vec2};
+use crate::optimize::hover_points::{hover_reach, hover_scale, pulled_point};
 use crate::optimize::schedule::{scheduled_beams, Grouping};
 use crate::scenario::Scenario;
 
@@ -363,9 +364,62 @@ pub fn heuristic_path(sc: &Scenario, via: Via) -> Result<Vec<[f64; 2]>> {
 /// (cruise as near the power-minimising speed as the budget allows, spare
 /// slots to the fastest legs, then `choice.moves`), each leg's speed
 /// profile, and the slots assembled.
+///
+/// Where the polyline through the targets' centres does not fit in T, the
+/// same with each hover point moved within its disc toward its neighbours
+/// ([`pulled_nodes`]); the centres' error if that fails too.
 pub fn heuristic_trajectory_with(sc: &Scenario, via: Via, choice: &Choice) -> Result<Trajectory> {
-    let legs = Legs::new(sc, via_nodes(sc, via, choice)?);
+    let nodes = via_nodes(sc, via, choice)?;
     let hover = hover_counts(sc, choice)?;
+    match trajectory_through(sc, nodes.clone(), &hover, choice) {
+        Err(e @ Error::NotFound(_)) => match pulled_nodes(sc, &nodes, &hover) {
+            Some(pulled) => trajectory_through(sc, pulled, &hover, choice).map_err(|_| e),
+            None => Err(e),
+        },
+        r => r,
+    }
+}
+
+/// The polyline `nodes` with each target's hover point moved toward the
+/// line of its neighbours, within the distance its hover slots still meet
+/// C4 at ([`hover_reach`]; three passes, as the neighbours move too). None
+/// when no target's point can move. A point that would land on a
+/// neighbour stays where it is (a leg needs a length).
+fn pulled_nodes(sc: &Scenario, nodes: &[Node], hover: &[(usize, f64)]) -> Option<Vec<Node>> {
+    let reach: Vec<Option<f64>> = (0..sc.e())
+        .map(|e| hover_reach(sc, e, hover[e].0).filter(|r| *r > 0.0))
+        .collect();
+    if reach.iter().all(Option::is_none) {
+        return None;
+    }
+    let mut out = nodes.to_vec();
+    for _ in 0..3 {
+        for i in 1..out.len().saturating_sub(1) {
+            let NodeKind::Target(e) = out[i].kind else {
+                continue;
+            };
+            let Some(rho) = reach[e] else {
+                continue;
+            };
+            let (a, b) = (out[i - 1].p, out[i + 1].p);
+            let p = pulled_point(sc.targets[e].position, rho, a, b);
+            if horizontal_distance(p, a) > 1e-6 && horizontal_distance(p, b) > 1e-6 {
+                out[i].p = p;
+            }
+        }
+    }
+    Some(out)
+}
+
+/// The trajectory along the polyline `nodes` with the hover slots `hover`
+/// and `choice`'s moves (see [`heuristic_trajectory_with`]).
+fn trajectory_through(
+    sc: &Scenario,
+    nodes: Vec<Node>,
+    hover: &[(usize, f64)],
+    choice: &Choice,
+) -> Result<Trajectory> {
+    let legs = Legs::new(sc, nodes);
     let hover_total: usize = hover.iter().map(|h| h.0).sum();
     if hover_total > legs.n_total {
         return Err(Error::NotFound(format!(
@@ -376,13 +430,13 @@ pub fn heuristic_trajectory_with(sc: &Scenario, via: Via, choice: &Choice) -> Re
     let budget = legs.n_total - hover_total;
     let fastest = legs.fastest();
     if fastest.iter().sum::<usize>() > budget {
-        return Err(legs.out_of_reach(&fastest, &hover, hover_total));
+        return Err(legs.out_of_reach(&fastest, hover, hover_total));
     }
     let (mut m, cruise) = legs.cruise_slots(budget, &fastest);
     legs.spread_spare(&mut m, budget)?;
     legs.apply_moves(&mut m, &choice.moves)?;
     let speeds = legs.speed_profiles(&m, cruise)?;
-    legs.assemble(&speeds, &hover)
+    legs.assemble(&speeds, hover)
 }
 
 /// Each target's hover slots (the fewest that meet C4, plus the choice's
@@ -765,7 +819,21 @@ impl<'a> MaxRatio<'a> {
         let mut fixed: Vec<Option<Vec<CVec>>> = vec![None; n];
         for i in 0..n {
             if let Some(e) = traj.sensing[i] {
-                let amp = (scales[e] * sc.p_d_w() / m as f64).sqrt();
+                // Off the centre (pulled_nodes) the scale for that point.
+                let q = traj.positions[i];
+                let scale = if horizontal_distance(q, sc.targets[e].position) < 1e-9 {
+                    scales[e]
+                } else {
+                    let slots = traj.sensing.iter().filter(|s| **s == Some(e)).count();
+                    hover_scale(sc, e, q, slots).ok_or_else(|| {
+                        Error::NotFound(format!(
+                            "target {}: hovering {:.2} m off its centre, {slots} slot(s) cannot meet its SNR threshold within C1 and C3",
+                            sc.targets[e].name,
+                            horizontal_distance(q, sc.targets[e].position)
+                        ))
+                    })?
+                };
+                let amp = (scale * sc.p_d_w() / m as f64).sqrt();
                 let Some(best) = (0..k).max_by(|&x, &y| {
                     chans[i][x]
                         .dotc(&a0)

@@ -6,6 +6,7 @@ pub mod arcs;
 pub mod conic;
 pub mod geometry;
 pub mod heuristic;
+pub mod hover_points;
 pub mod p2;
 pub mod p4;
 pub mod schedule;

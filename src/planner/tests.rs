@@ -162,3 +162,30 @@ fn a_plan_gives_back_its_decision() {
     assert_eq!(back.beams, d.beams);
     assert_eq!(back.sensing_beams, d.sensing_beams);
 }
+
+#[test]
+fn a_path_too_long_through_the_centres_hovers_off_them() {
+    // paper-fig3 with T = 41 s and hover discs of D = 10 m: through the
+    // targets' centres the heuristic needs 42 slots (N = 41, and the bound
+    // does not prove it infeasible). With each hover point moved toward its
+    // neighbours by up to D − 1 m = 9 m, where one slot still meets C4 at
+    // the largest scale (5.73 dB against 0 dB), the path fits: the
+    // heuristic plans it, hovering off the centres and inside the discs,
+    // and the plan is feasible; proposed plans from there.
+    let mut sc = crate::scenario::bundled("paper-fig3");
+    sc.mission.duration_s = 41.0;
+    for t in &mut sc.targets {
+        t.hover_radius_m = 10.0;
+    }
+    let h = plan(&sc, Scheme::Heuristic, &Silent).expect("heuristic plans it");
+    assert!(h.feasible, "{:?}", h.violations);
+    for (e, t) in h.targets.iter().enumerate() {
+        for &n in &t.sensing_slots {
+            let q = h.slots[n - 1].position;
+            let r = crate::model::horizontal_distance(q, sc.targets[e].position);
+            assert!(r > 1.0 && r <= 9.0 + 1e-9, "{}: {r} m off", t.name);
+        }
+    }
+    let p = plan(&sc, Scheme::Proposed, &Silent).expect("proposed plans it");
+    assert!(p.feasible && p.average_power_w <= h.average_power_w);
+}
