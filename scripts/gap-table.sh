@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Plans every bundled scenario (except the scale benchmark) with every scheme
+# Plans every bundled scenario (except the scale benchmarks) with every scheme
 # and prints the README's table of average power and gap to the lower bound
 # (markdown). Usage: scripts/gap-table.sh [OUT_DIR]   (default: out/gaps)
 set -euo pipefail
@@ -12,7 +12,7 @@ echo "| scenario | bound W | proposed | baseline1 | baseline2 | best |"
 echo "|---|---|---|---|---|---|"
 for sc in missions/*.toml; do
   name=$(basename "$sc" .toml)
-  [ "$name" = scale-n300 ] && continue
+  case "$name" in scale-*) continue ;; esac
   dir="$out/$name"
   mkdir -p "$dir"
   "$bin" -q plan "$sc" --out "$dir" --scheme all || true

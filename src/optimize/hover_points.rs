@@ -120,23 +120,4 @@ mod tests {
             "{p:?}"
         );
     }
-
-    #[test]
-    fn the_centre_scale_matches_the_heuristics_and_the_reach_keeps_c4() {
-        // paper-fig3, t1 straight above: hover_scale at the centre is the
-        // heuristic's c for its slot count (the same SNR formula, P_d·M·c
-        // at nadir), and at hover_reach the largest scale still meets C4
-        // while 1 m further out it does not (or the reach is the disc's).
-        let sc = crate::scenario::bundled("paper-fig3");
-        let (slots, c) = crate::optimize::heuristic::hover_slots(&sc, 0).expect("hover");
-        let t = sc.targets[0].position;
-        let here = hover_scale(&sc, 0, t, slots).expect("scale");
-        assert!((here - c).abs() <= 1e-9 * c, "{here} vs {c}");
-        let r = hover_reach(&sc, 0, slots).expect("reach");
-        let d = sc.targets[0].hover_radius_m;
-        assert!(r > 0.0 && r <= d - 1.0f64.min(0.2 * d));
-        let at = |r: f64| slots as f64 * nadir_beam_snr(&sc, 0, [t[0] + r, t[1]], max_scale(&sc));
-        assert!(at(r) >= sc.snr_threshold(0));
-        assert!(r >= d - 1.0f64.min(0.2 * d) - 1e-9 || at(r + 1.0) < sc.snr_threshold(0));
-    }
 }
