@@ -13,7 +13,7 @@
 
 use nalgebra::Vector2;
 
-use crate::optimize::geometry::{point, vec2};
+use crate::optimize::geometry::{point, runs, vec2};
 use crate::optimize::heuristic::Trajectory;
 
 /// Share of a_max used by the ramps (the rest is left to the turn).
@@ -79,22 +79,9 @@ pub fn arc_point(a: [f64; 2], b: [f64; 2], phi: f64, left: bool, s: f64, length:
 /// The legs (first slot, slot count) of a trajectory: maximal runs of
 /// slots with v ≠ 0.
 pub fn legs(traj: &Trajectory) -> Vec<(usize, usize)> {
-    let mut out = Vec::new();
-    let mut i = 0;
-    let n = traj.velocities.len();
-    while i < n {
-        let moving = |j: usize| vec2(traj.velocities[j]).norm_squared() > 1e-18;
-        if moving(i) {
-            let s = i;
-            while i < n && moving(i) {
-                i += 1;
-            }
-            out.push((s, i - s));
-        } else {
-            i += 1;
-        }
-    }
-    out
+    runs(traj.velocities.len(), |j| {
+        vec2(traj.velocities[j]).norm_squared() > 1e-18
+    })
 }
 
 /// Replaces every leg of `traj` by an arc flown with cruise speed up to

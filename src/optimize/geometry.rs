@@ -56,9 +56,37 @@ pub fn is_left_of(a: [f64; 2], b: [f64; 2], u: [f64; 2]) -> bool {
     (vec2(b) - vec2(a)).perp(&(vec2(u) - vec2(a))) >= 0.0
 }
 
+/// The maximal runs of indices 0..n where `keep` holds, as (first, count)
+/// (a trajectory's legs: the runs of moving slots).
+pub fn runs(n: usize, keep: impl Fn(usize) -> bool) -> Vec<(usize, usize)> {
+    let mut out = Vec::new();
+    let mut i = 0;
+    while i < n {
+        if keep(i) {
+            let s = i;
+            while i < n && keep(i) {
+                i += 1;
+            }
+            out.push((s, i - s));
+        } else {
+            i += 1;
+        }
+    }
+    out
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn runs_hand_values() {
+        // keep = (0, 1, 1, 0, 1): runs (1, 2) and (4, 1); none kept: none.
+        let keep = [false, true, true, false, true];
+        assert_eq!(runs(5, |i| keep[i]), vec![(1, 2), (4, 1)]);
+        assert!(runs(3, |_| false).is_empty());
+        assert_eq!(runs(3, |_| true), vec![(0, 3)]);
+    }
 
     #[test]
     fn direction_and_projection_hand_values() {

@@ -21,7 +21,7 @@ use crate::model::power::min_power_speed;
 use crate::model::sensing::snr_scale;
 use crate::model::CVec;
 use crate::optimize::geometry::{direction, point, vec2};
-use crate::optimize::hover_points::{hover_reach, hover_scale, pulled_point};
+use crate::optimize::hover_points::{hover_reach, hover_scale, max_scale, pulled_point};
 use crate::optimize::schedule::{scheduled_beams, Grouping};
 use crate::scenario::Scenario;
 
@@ -143,8 +143,7 @@ pub fn hover_slots(sc: &Scenario, e: usize) -> Result<(usize, f64)> {
         sc.sensing_noise_w(),
     ) * sc.p_d_w()
         * m;
-    let c_max =
-        (1.0 + sc.sensing.beampattern_tolerance * (1.0 - 1e-6)).min(sc.p_max_w() / sc.p_d_w());
+    let c_max = max_scale(sc);
     let th = sc.snr_threshold(e);
     let slots = (th / (per_slot * c_max)).ceil().max(1.0);
     if slots > t.max_sensing_slots as f64 {
@@ -1082,7 +1081,8 @@ mod tests {
         assert!((here - c).abs() <= 1e-9 * c, "{here} vs {c}");
         let r = hover_reach(&sc, 0, slots).expect("reach");
         let d = sc.targets[0].hover_radius_m;
-        assert!(r > 0.0 && r <= d - 1.0f64.min(0.2 * d));
+        let edge = d - crate::optimize::hover_points::flight_margin(d);
+        assert!(r > 0.0 && r <= edge);
         let at = |r: f64| {
             slots as f64
                 * crate::optimize::hover_points::nadir_beam_snr(
@@ -1093,6 +1093,6 @@ mod tests {
                 )
         };
         assert!(at(r) >= sc.snr_threshold(0));
-        assert!(r >= d - 1.0f64.min(0.2 * d) - 1e-9 || at(r + 1.0) < sc.snr_threshold(0));
+        assert!(r >= edge - 1e-9 || at(r + 1.0) < sc.snr_threshold(0));
     }
 }

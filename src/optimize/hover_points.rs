@@ -54,6 +54,15 @@ pub fn hover_scale(sc: &Scenario, e: usize, q: [f64; 2], slots: usize) -> Option
     (c <= max_scale(sc)).then_some(c)
 }
 
+/// How far inside C7's disc of radius `d` (m) a hover point off the
+/// target's centre stays: the mission's default waypoint acceptance radius
+/// (1 m), at most d/5, so that the flown hover point (the autopilot's
+/// position hold, the mission items' 1e-7° coordinates) is still within d
+/// of the target. (P4 keeps the same margin.)
+pub fn flight_margin(d: f64) -> f64 {
+    1.0f64.min(0.2 * d)
+}
+
 /// Samples of r for [`hover_reach`].
 const SAMPLES: usize = 64;
 
@@ -63,8 +72,7 @@ const SAMPLES: usize = 64;
 /// with 1e-6 of margin. None if the centre does not.
 pub fn hover_reach(sc: &Scenario, e: usize, slots: usize) -> Option<f64> {
     let t = &sc.targets[e];
-    let d = t.hover_radius_m;
-    let max = d - 1.0f64.min(0.2 * d);
+    let max = t.hover_radius_m - flight_margin(t.hover_radius_m);
     let need = sc.snr_threshold(e) * (1.0 + 1e-6);
     let c = max_scale(sc);
     let ok = |r: f64| {

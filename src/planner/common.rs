@@ -2,12 +2,9 @@
 //! accepts, P2's solve report, and the cancellation rule (an error caused by
 //! a cancellation is the cancellation).
 
-use num_complex::Complex64;
-
 use crate::decision::{finish_plan, Decision};
 use crate::error::{Error, Result};
-use crate::evaluate::Evaluation;
-use crate::model::CVec;
+use crate::evaluate::{beams_of, Evaluation};
 use crate::observe::Observer;
 use crate::optimize::p2::{ExactPricing, P2Options, P2Result};
 use crate::plan::{Plan, SolveReport};
@@ -82,38 +79,30 @@ pub fn unless_cancelled(observer: &dyn Observer, e: Error) -> Result<Error> {
 
 /// The decision a plan of `sc` was made from (slots' positions, velocities,
 /// schedule and beams), so another scheme can start from it; a sensing
-/// target the scenario does not name is an internal error.
+/// target the scenario does not name is an internal error, beams of the
+/// wrong shape the evaluator's [`beams_of`] error.
 pub fn decision_of_plan(sc: &Scenario, plan: &Plan) -> Result<Decision> {
-    let vec =
-        |w: &[[f64; 2]]| CVec::from_iterator(w.len(), w.iter().map(|c| Complex64::new(c[0], c[1])));
     let mut sensing = Vec::with_capacity(plan.slots.len());
+    let (mut beams, mut sensing_beams) = (Vec::new(), Vec::new());
     for s in &plan.slots {
         sensing.push(match &s.sensing_target {
             None => None,
-            Some(name) => Some(
-                sc.targets
-                    .iter()
-                    .position(|t| &t.name == name)
-                    .ok_or_else(|| {
-                        Error::Internal(format!("plan senses an unknown target {name}"))
-                    })?,
-            ),
+            Some(name) => {
+                Some(sc.target_index(name).ok_or_else(|| {
+                    Error::Internal(format!("plan senses an unknown target {name}"))
+                })?)
+            }
         });
+        let (b, sb) = beams_of(s, sc.k(), sc.m())?;
+        beams.push(b);
+        sensing_beams.push(sb);
     }
     Ok(Decision {
         positions: plan.slots.iter().map(|s| s.position).collect(),
         velocities: plan.slots.iter().map(|s| s.velocity).collect(),
         sensing,
-        beams: plan
-            .slots
-            .iter()
-            .map(|s| s.beamformers.iter().map(|w| vec(w)).collect())
-            .collect(),
-        sensing_beams: plan
-            .slots
-            .iter()
-            .map(|s| s.sensing_beamformer.as_deref().map(vec))
-            .collect(),
+        beams,
+        sensing_beams,
     })
 }
 

@@ -66,11 +66,12 @@ pub enum ExactPricing {
     /// leaves more than the tolerance: the round ends with a proven gap.
     #[default]
     UntilProven,
-    /// Only while the master still leans on the rate slack (the cheap
-    /// columns cannot meet the rates yet); otherwise the round ends as
-    /// soon as the cheap columns stop gaining (by less than the
-    /// tolerance), with the cheap bound's gap (valid, looser). For P2
-    /// inside the alternation, where the round is one step of a local SCA
+    /// Only while the master still leans on the rate slack, and then once
+    /// the cheap columns stall or the shortfall did not halve since the
+    /// previous master; with the rates met, the round ends as soon as the
+    /// cheap columns gain less than a hundredth of the tolerance per
+    /// iteration, with the cheap bound's gap (valid, looser). For P2
+    /// inside the planners, where the round is one step of a local SCA
     /// and the plan's own lower bound is computed apart.
     ForRatesOnly,
 }

@@ -117,8 +117,10 @@ pub struct SlotRound {
     /// (the batch is Clarabel but for ~1 % assembly; summing the threads'
     /// times would count the parallel pricing twice on two cores).
     pub solver_seconds: f64,
-    /// (upper − lower)/|upper| at the end (None if a pricing solve failed
-    /// in the last iteration, so no lower bound is known).
+    /// (upper − lower bound)/(the whole objective) at the end: with exact
+    /// pricing or with the cheap bound ([`ExactPricing::ForRatesOnly`]);
+    /// a slot whose exact pricing failed keeps its cheap bound. (Always
+    /// Some; the Option is [`Event::SlotIteration`]'s.)
     pub rel_gap: Option<f64>,
     /// Pricing failures and an iteration limit, for the result's notes.
     pub notes: Vec<String>,
@@ -314,8 +316,8 @@ fn solve_master(
 ///
 /// Without rate rows the users' covariances enter only through their sum,
 /// so the SDP is built with one aggregated W per slot
-/// ([`SlotUsers::Aggregate`]: K times fewer PSD cones; scale-n600, K = 8:
-/// ~16 s a round before) and its solution is written in the per-user
+/// ([`SlotUsers::Aggregate`]: K times fewer PSD cones) and its solution
+/// is written in the per-user
 /// layout with W_1 = W, W̃_1 = W̃ and the other users' covariances zero.
 fn solve_core(rd: &RoundData, core: &[usize]) -> Result<CoreSolution> {
     if core.is_empty() && rd.sc.e() == 0 {
@@ -496,7 +498,7 @@ fn price_exact(
     gaps: &[f64],
     lambda: &[f64],
     tally: &mut Tally,
-) -> Option<f64> {
+) -> f64 {
     let slots: Vec<usize> = picked.iter().map(|&i| comm[i]).collect();
     let (priced, wall) = price_all(rd, &slots, lambda);
     tally.solver_seconds += wall;
@@ -518,7 +520,7 @@ fn price_exact(
             }
         }
     }
-    Some(gap.max(0.0))
+    gap.max(0.0)
 }
 
 /// The core slots' solution when the master is split (see [`solve_core`]).
@@ -554,8 +556,6 @@ struct Split<'a> {
     core_sol: Option<CoreSolution>,
 }
 
-/// The master/pricing iterations of one round until the bounds meet (or
-/// the limit): the last master, the iterations run and the last gap.
 /// The rate slack a master may leave per user, nats over the mission:
 /// [`SLACK_SHARE`] of its C2c row's right-hand side, a hundredth of the
 /// row's safety margin (the columns' rates carry a 1e-9 relative haircut,
@@ -575,9 +575,11 @@ fn slack_tolerances(rd: &RoundData) -> Vec<f64> {
 /// See [`slack_tolerances`]: 1e-7, against C2c's margin of 1e-5.
 pub const SLACK_SHARE: f64 = 1e-7;
 
+/// The master/pricing iterations of one round until the bounds meet (or
+/// the limit): the last master, the iterations run and the last gap.
 /// Each iteration prices cheaply ([`price_cheap`]) and stops if the
-/// cheap bound already closes the gap; Clarabel prices the slots only
-/// when the cheap columns gain less than the tolerance.
+/// cheap bound already closes the gap; Clarabel prices the slots only as
+/// `opts.exact_pricing` says ([`ExactPricing`]).
 fn iterate(
     rd: &RoundData,
     sp: &Split,
@@ -601,9 +603,9 @@ fn iterate(
         let master = master_of(rd, sp.core, &sp.core_sol, columns, penalty)?;
         tally.solver_iterations += master.iterations;
         tally.solver_seconds += master.seconds;
-        let lambda = master.lambda.clone();
-        let best = best_values(columns, &lambda);
-        let (cheap_gain, gaps) = price_cheap(rd, sp.all, sp.comm, columns, &best, &lambda);
+        let lambda = &master.lambda;
+        let best = best_values(columns, lambda);
+        let (cheap_gain, gaps) = price_cheap(rd, sp.all, sp.comm, columns, &best, lambda);
         let bound_gap: f64 = gaps.iter().sum();
         let scale = (master.transmit + offset).abs().max(1e-12);
         let tol = opts.rel_gap * scale;
@@ -632,13 +634,13 @@ fn iterate(
         if exact {
             // Clarabel where the cheap bound leaves most of the gap.
             let picked = slots_to_price(&gaps, 0.25 * tol);
-            gap = price_exact(rd, sp.comm, &picked, columns, &best, &gaps, &lambda, tally)
-                .map(|g| g.min(bound_gap) / scale);
+            let exact_gap = price_exact(rd, sp.comm, &picked, columns, &best, &gaps, lambda, tally);
+            gap = Some(exact_gap.min(bound_gap) / scale);
         }
         observer.observe(&Event::SlotIteration {
             iteration: iterations,
             relative_gap: gap,
-            rate_slack_nats: master.slack.iter().sum::<f64>(),
+            rate_slack_nats: slack_sum,
         });
         let converged = gap.is_some_and(|g| g <= opts.rel_gap) || (stalled && !exact);
         if slack_used {

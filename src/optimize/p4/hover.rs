@@ -12,17 +12,11 @@ use crate::decision::Decision;
 use crate::model::horizontal_distance;
 use crate::model::sensing::sensing_snr;
 use crate::model::{covariance, CMat};
+use crate::optimize::hover_points::flight_margin;
 use crate::scenario::Scenario;
 
 /// Samples of r in [0, ρ] for the minimum of a slot's SNR.
 const SAMPLES: usize = 16;
-/// How far inside C7's disc (m) a moved hover point stays: the mission's
-/// default waypoint acceptance radius (1 m), at most D/5, so that the flown
-/// hover point (the autopilot's position hold, the mission items' 1e-7°
-/// coordinates) is still within D of the target.
-fn flight_margin(d: f64) -> f64 {
-    1.0f64.min(0.2 * d)
-}
 /// C4 is kept with this relative margin.
 const SNR_MARGIN: f64 = 1e-6;
 

@@ -31,7 +31,7 @@
 
 use crate::decision::Decision;
 use crate::model::power::{min_power_speed, propulsion_power};
-use crate::optimize::geometry::{point, vec2};
+use crate::optimize::geometry::{point, runs, vec2};
 use crate::optimize::p4::rates::slot_rate;
 use crate::scenario::Scenario;
 
@@ -40,22 +40,9 @@ const MIN_GROWTH: f64 = 1e-4;
 
 /// The legs of `d`: maximal runs of moving slots, as (first slot, count).
 pub fn legs(d: &Decision) -> Vec<(usize, usize)> {
-    let moving = |i: usize| d.sensing[i].is_none() && vec2(d.velocities[i]).norm_squared() > 1e-18;
-    let n = d.velocities.len();
-    let mut out = Vec::new();
-    let mut i = 0;
-    while i < n {
-        if moving(i) {
-            let s = i;
-            while i < n && moving(i) {
-                i += 1;
-            }
-            out.push((s, i - s));
-        } else {
-            i += 1;
-        }
-    }
-    out
+    runs(d.velocities.len(), |i| {
+        d.sensing[i].is_none() && vec2(d.velocities[i]).norm_squared() > 1e-18
+    })
 }
 
 /// Speeds of an m-slot leg cruising at c, ramping by dv per slot from rest
